@@ -47,28 +47,6 @@
     <limit lower="-0.9" upper="1.4" effort="22.5" velocity="8.5"/>
     <dynamics damping="0.02" friction="0.15"/>
   </joint>
-  <link name="cross_1a">
-    <inertial>
-      <origin xyz="0 0 0" rpy="0 0 0"/>
-      <mass value="0.02"/>
-      <inertia ixx="8.53333333333333e-07" ixy="0" ixz="0" iyy="8.53333333333333e-07" iyz="0" izz="8.53333333333333e-07"/>
-    </inertial>
-    <visual>
-      <origin xyz="0 0 0" rpy="0 0 0"/>
-      <geometry><box size="0.016 0.016 0.016"/></geometry>
-      <material name="steel"/>
-    </visual>
-    <collision>
-      <origin xyz="0 0 0" rpy="0 0 0"/>
-      <geometry><box size="0.016 0.016 0.016"/></geometry>
-    </collision>
-  </link>
-  <joint name="elbow_1a_swing" type="revolute">
-    <parent link="upper_arm_1"/><child link="cross_1a"/>
-    <origin xyz="0.35 0.05 0" rpy="0 2.1736122164 0"/>
-    <axis xyz="0 1 0"/>
-    <limit lower="-1.2" upper="1.2" effort="0" velocity="50"/>
-  </joint>
   <link name="rod_1a">
     <inertial>
       <origin xyz="0.4 0 0" rpy="0 0 0"/>
@@ -85,33 +63,9 @@
       <geometry><cylinder radius="0.006" length="0.8"/></geometry>
     </collision>
   </link>
-  <joint name="elbow_1a_tilt" type="revolute">
-    <parent link="cross_1a"/><child link="rod_1a"/>
-    <origin xyz="0 0 0" rpy="0 0 0"/>
-    <axis xyz="0 0 1"/>
-    <limit lower="-0.6" upper="0.6" effort="0" velocity="50"/>
-  </joint>
-  <link name="cross_1b">
-    <inertial>
-      <origin xyz="0 0 0" rpy="0 0 0"/>
-      <mass value="0.02"/>
-      <inertia ixx="8.53333333333333e-07" ixy="0" ixz="0" iyy="8.53333333333333e-07" iyz="0" izz="8.53333333333333e-07"/>
-    </inertial>
-    <visual>
-      <origin xyz="0 0 0" rpy="0 0 0"/>
-      <geometry><box size="0.016 0.016 0.016"/></geometry>
-      <material name="steel"/>
-    </visual>
-    <collision>
-      <origin xyz="0 0 0" rpy="0 0 0"/>
-      <geometry><box size="0.016 0.016 0.016"/></geometry>
-    </collision>
-  </link>
-  <joint name="elbow_1b_swing" type="revolute">
-    <parent link="upper_arm_1"/><child link="cross_1b"/>
-    <origin xyz="0.35 -0.05 0" rpy="0 2.1736122164 0"/>
-    <axis xyz="0 1 0"/>
-    <limit lower="-1.2" upper="1.2" effort="0" velocity="50"/>
+  <joint name="rod_1a_free" type="floating">
+    <parent link="upper_arm_1"/><child link="rod_1a"/>
+    <origin xyz="0.35 0.05 0" rpy="0 2.1736122164 0"/>
   </joint>
   <link name="rod_1b">
     <inertial>
@@ -129,11 +83,9 @@
       <geometry><cylinder radius="0.006" length="0.8"/></geometry>
     </collision>
   </link>
-  <joint name="elbow_1b_tilt" type="revolute">
-    <parent link="cross_1b"/><child link="rod_1b"/>
-    <origin xyz="0 0 0" rpy="0 0 0"/>
-    <axis xyz="0 0 1"/>
-    <limit lower="-0.6" upper="0.6" effort="0" velocity="50"/>
+  <joint name="rod_1b_free" type="floating">
+    <parent link="upper_arm_1"/><child link="rod_1b"/>
+    <origin xyz="0.35 -0.05 0" rpy="0 2.1736122164 0"/>
   </joint>
   <link name="upper_arm_2">
     <inertial>
@@ -158,28 +110,6 @@
     <limit lower="-0.9" upper="1.4" effort="22.5" velocity="8.5"/>
     <dynamics damping="0.02" friction="0.15"/>
   </joint>
-  <link name="cross_2a">
-    <inertial>
-      <origin xyz="0 0 0" rpy="0 0 0"/>
-      <mass value="0.02"/>
-      <inertia ixx="8.53333333333333e-07" ixy="0" ixz="0" iyy="8.53333333333333e-07" iyz="0" izz="8.53333333333333e-07"/>
-    </inertial>
-    <visual>
-      <origin xyz="0 0 0" rpy="0 0 0"/>
-      <geometry><box size="0.016 0.016 0.016"/></geometry>
-      <material name="steel"/>
-    </visual>
-    <collision>
-      <origin xyz="0 0 0" rpy="0 0 0"/>
-      <geometry><box size="0.016 0.016 0.016"/></geometry>
-    </collision>
-  </link>
-  <joint name="elbow_2a_swing" type="revolute">
-    <parent link="upper_arm_2"/><child link="cross_2a"/>
-    <origin xyz="0.35 0.05 0" rpy="0 2.1736122164 0"/>
-    <axis xyz="0 1 0"/>
-    <limit lower="-1.2" upper="1.2" effort="0" velocity="50"/>
-  </joint>
   <link name="rod_2a">
     <inertial>
       <origin xyz="0.4 0 0" rpy="0 0 0"/>
@@ -196,33 +126,9 @@
       <geometry><cylinder radius="0.006" length="0.8"/></geometry>
     </collision>
   </link>
-  <joint name="elbow_2a_tilt" type="revolute">
-    <parent link="cross_2a"/><child link="rod_2a"/>
-    <origin xyz="0 0 0" rpy="0 0 0"/>
-    <axis xyz="0 0 1"/>
-    <limit lower="-0.6" upper="0.6" effort="0" velocity="50"/>
-  </joint>
-  <link name="cross_2b">
-    <inertial>
-      <origin xyz="0 0 0" rpy="0 0 0"/>
-      <mass value="0.02"/>
-      <inertia ixx="8.53333333333333e-07" ixy="0" ixz="0" iyy="8.53333333333333e-07" iyz="0" izz="8.53333333333333e-07"/>
-    </inertial>
-    <visual>
-      <origin xyz="0 0 0" rpy="0 0 0"/>
-      <geometry><box size="0.016 0.016 0.016"/></geometry>
-      <material name="steel"/>
-    </visual>
-    <collision>
-      <origin xyz="0 0 0" rpy="0 0 0"/>
-      <geometry><box size="0.016 0.016 0.016"/></geometry>
-    </collision>
-  </link>
-  <joint name="elbow_2b_swing" type="revolute">
-    <parent link="upper_arm_2"/><child link="cross_2b"/>
-    <origin xyz="0.35 -0.05 0" rpy="0 2.1736122164 0"/>
-    <axis xyz="0 1 0"/>
-    <limit lower="-1.2" upper="1.2" effort="0" velocity="50"/>
+  <joint name="rod_2a_free" type="floating">
+    <parent link="upper_arm_2"/><child link="rod_2a"/>
+    <origin xyz="0.35 0.05 0" rpy="0 2.1736122164 0"/>
   </joint>
   <link name="rod_2b">
     <inertial>
@@ -240,11 +146,9 @@
       <geometry><cylinder radius="0.006" length="0.8"/></geometry>
     </collision>
   </link>
-  <joint name="elbow_2b_tilt" type="revolute">
-    <parent link="cross_2b"/><child link="rod_2b"/>
-    <origin xyz="0 0 0" rpy="0 0 0"/>
-    <axis xyz="0 0 1"/>
-    <limit lower="-0.6" upper="0.6" effort="0" velocity="50"/>
+  <joint name="rod_2b_free" type="floating">
+    <parent link="upper_arm_2"/><child link="rod_2b"/>
+    <origin xyz="0.35 -0.05 0" rpy="0 2.1736122164 0"/>
   </joint>
   <link name="upper_arm_3">
     <inertial>
@@ -269,28 +173,6 @@
     <limit lower="-0.9" upper="1.4" effort="22.5" velocity="8.5"/>
     <dynamics damping="0.02" friction="0.15"/>
   </joint>
-  <link name="cross_3a">
-    <inertial>
-      <origin xyz="0 0 0" rpy="0 0 0"/>
-      <mass value="0.02"/>
-      <inertia ixx="8.53333333333333e-07" ixy="0" ixz="0" iyy="8.53333333333333e-07" iyz="0" izz="8.53333333333333e-07"/>
-    </inertial>
-    <visual>
-      <origin xyz="0 0 0" rpy="0 0 0"/>
-      <geometry><box size="0.016 0.016 0.016"/></geometry>
-      <material name="steel"/>
-    </visual>
-    <collision>
-      <origin xyz="0 0 0" rpy="0 0 0"/>
-      <geometry><box size="0.016 0.016 0.016"/></geometry>
-    </collision>
-  </link>
-  <joint name="elbow_3a_swing" type="revolute">
-    <parent link="upper_arm_3"/><child link="cross_3a"/>
-    <origin xyz="0.35 0.05 0" rpy="0 2.1736122164 0"/>
-    <axis xyz="0 1 0"/>
-    <limit lower="-1.2" upper="1.2" effort="0" velocity="50"/>
-  </joint>
   <link name="rod_3a">
     <inertial>
       <origin xyz="0.4 0 0" rpy="0 0 0"/>
@@ -307,33 +189,9 @@
       <geometry><cylinder radius="0.006" length="0.8"/></geometry>
     </collision>
   </link>
-  <joint name="elbow_3a_tilt" type="revolute">
-    <parent link="cross_3a"/><child link="rod_3a"/>
-    <origin xyz="0 0 0" rpy="0 0 0"/>
-    <axis xyz="0 0 1"/>
-    <limit lower="-0.6" upper="0.6" effort="0" velocity="50"/>
-  </joint>
-  <link name="cross_3b">
-    <inertial>
-      <origin xyz="0 0 0" rpy="0 0 0"/>
-      <mass value="0.02"/>
-      <inertia ixx="8.53333333333333e-07" ixy="0" ixz="0" iyy="8.53333333333333e-07" iyz="0" izz="8.53333333333333e-07"/>
-    </inertial>
-    <visual>
-      <origin xyz="0 0 0" rpy="0 0 0"/>
-      <geometry><box size="0.016 0.016 0.016"/></geometry>
-      <material name="steel"/>
-    </visual>
-    <collision>
-      <origin xyz="0 0 0" rpy="0 0 0"/>
-      <geometry><box size="0.016 0.016 0.016"/></geometry>
-    </collision>
-  </link>
-  <joint name="elbow_3b_swing" type="revolute">
-    <parent link="upper_arm_3"/><child link="cross_3b"/>
-    <origin xyz="0.35 -0.05 0" rpy="0 2.1736122164 0"/>
-    <axis xyz="0 1 0"/>
-    <limit lower="-1.2" upper="1.2" effort="0" velocity="50"/>
+  <joint name="rod_3a_free" type="floating">
+    <parent link="upper_arm_3"/><child link="rod_3a"/>
+    <origin xyz="0.35 0.05 0" rpy="0 2.1736122164 0"/>
   </joint>
   <link name="rod_3b">
     <inertial>
@@ -351,11 +209,9 @@
       <geometry><cylinder radius="0.006" length="0.8"/></geometry>
     </collision>
   </link>
-  <joint name="elbow_3b_tilt" type="revolute">
-    <parent link="cross_3b"/><child link="rod_3b"/>
-    <origin xyz="0 0 0" rpy="0 0 0"/>
-    <axis xyz="0 0 1"/>
-    <limit lower="-0.6" upper="0.6" effort="0" velocity="50"/>
+  <joint name="rod_3b_free" type="floating">
+    <parent link="upper_arm_3"/><child link="rod_3b"/>
+    <origin xyz="0.35 -0.05 0" rpy="0 2.1736122164 0"/>
   </joint>
   <link name="platform">
     <inertial>
@@ -397,27 +253,51 @@
     <parent link="platform"/><child link="nozzle"/>
     <origin xyz="0 0 -0.08600000000000001" rpy="0 0 0"/>
   </joint>
-  <loop_joint name="ball_1a" type="spherical">
+  <loop_joint name="elbow_ball_1a" type="spherical">
+    <link1 link="rod_1a" xyz="0 0 0" rpy="0 0 0"/>
+    <link2 link="upper_arm_1" xyz="0.35 0.05 0" rpy="0 0 0"/>
+  </loop_joint>
+  <loop_joint name="wrist_ball_1a" type="spherical">
     <link1 link="rod_1a" xyz="0.8 0 0" rpy="0 0 0"/>
     <link2 link="platform" xyz="0.0183012701892219 0.0683012701892219 0" rpy="0 0 0"/>
   </loop_joint>
-  <loop_joint name="ball_1b" type="spherical">
+  <loop_joint name="elbow_ball_1b" type="spherical">
+    <link1 link="rod_1b" xyz="0 0 0" rpy="0 0 0"/>
+    <link2 link="upper_arm_1" xyz="0.35 -0.05 0" rpy="0 0 0"/>
+  </loop_joint>
+  <loop_joint name="wrist_ball_1b" type="spherical">
     <link1 link="rod_1b" xyz="0.8 0 0" rpy="0 0 0"/>
     <link2 link="platform" xyz="0.0683012701892219 -0.0183012701892219 0" rpy="0 0 0"/>
   </loop_joint>
-  <loop_joint name="ball_2a" type="spherical">
+  <loop_joint name="elbow_ball_2a" type="spherical">
+    <link1 link="rod_2a" xyz="0 0 0" rpy="0 0 0"/>
+    <link2 link="upper_arm_2" xyz="0.35 0.05 0" rpy="0 0 0"/>
+  </loop_joint>
+  <loop_joint name="wrist_ball_2a" type="spherical">
     <link1 link="rod_2a" xyz="0.8 0 0" rpy="0 0 0"/>
     <link2 link="platform" xyz="-0.0683012701892219 -0.0183012701892219 0" rpy="0 0 0"/>
   </loop_joint>
-  <loop_joint name="ball_2b" type="spherical">
+  <loop_joint name="elbow_ball_2b" type="spherical">
+    <link1 link="rod_2b" xyz="0 0 0" rpy="0 0 0"/>
+    <link2 link="upper_arm_2" xyz="0.35 -0.05 0" rpy="0 0 0"/>
+  </loop_joint>
+  <loop_joint name="wrist_ball_2b" type="spherical">
     <link1 link="rod_2b" xyz="0.8 0 0" rpy="0 0 0"/>
     <link2 link="platform" xyz="-0.0183012701892219 0.0683012701892219 0" rpy="0 0 0"/>
   </loop_joint>
-  <loop_joint name="ball_3a" type="spherical">
+  <loop_joint name="elbow_ball_3a" type="spherical">
+    <link1 link="rod_3a" xyz="0 0 0" rpy="0 0 0"/>
+    <link2 link="upper_arm_3" xyz="0.35 0.05 0" rpy="0 0 0"/>
+  </loop_joint>
+  <loop_joint name="wrist_ball_3a" type="spherical">
     <link1 link="rod_3a" xyz="0.8 0 0" rpy="0 0 0"/>
     <link2 link="platform" xyz="0.05 -0.05 0" rpy="0 0 0"/>
   </loop_joint>
-  <loop_joint name="ball_3b" type="spherical">
+  <loop_joint name="elbow_ball_3b" type="spherical">
+    <link1 link="rod_3b" xyz="0 0 0" rpy="0 0 0"/>
+    <link2 link="upper_arm_3" xyz="0.35 -0.05 0" rpy="0 0 0"/>
+  </loop_joint>
+  <loop_joint name="wrist_ball_3b" type="spherical">
     <link1 link="rod_3b" xyz="0.8 0 0" rpy="0 0 0"/>
     <link2 link="platform" xyz="-0.05 -0.05 0" rpy="0 0 0"/>
   </loop_joint>

@@ -3,7 +3,7 @@
 
 The URDF is the single source of truth at run time; this script only documents
 how its numbers were chosen (geometry from DEVELOPERS.md, masses from the
-materials in models/README.md) and keeps them consistent. Run it from the repo
+materials in README.md, "The model") and keeps them consistent. Run it from the repo
 root: python3 models/generate_delta_urdf.py > models/delta.urdf
 """
 import math
@@ -13,11 +13,10 @@ R, r, LB, LA, WIDTH = 0.200, 0.050, 0.350, 0.800, 0.100
 HOME_Z = -0.650
 PHI = [(4 * i - 3) * math.pi / 6 for i in (1, 2, 3)]
 
-# Parts (kg, m). See models/README.md for the material choices.
+# Parts (kg, m). See README.md, "The model", for the material choices.
 ARM_TUBE = dict(mass=0.216, w=0.040, h=0.020)      # 6063 aluminium rectangular tube 40x20x2
 SHOULDER_HUB = dict(mass=0.150, radius=0.030)       # aluminium clamp hub on the gear shaft
 ELBOW_BLOCK = dict(mass=0.120, size=(0.030, 0.120, 0.030))  # aluminium block with two ball studs
-CROSS = dict(mass=0.020, size=0.016)                # steel universal-joint cross
 ROD = dict(mass_tube=0.044, mass_end=0.015, radius=0.006)   # carbon tube 12x10 + two rod ends
 PLATFORM = dict(mass=0.700, radius=0.080, thickness=0.012)  # 6082 aluminium plate with ball studs
 NOZZLE = dict(mass=0.350, radius=0.025, length=0.080)       # manifold, two nozzles, hose fittings
@@ -147,27 +146,15 @@ def main():
               f'    <dynamics damping="{SHOULDER_DAMPING}" friction="{SHOULDER_FRICTION}"/>',
               '  </joint>']
         for side, s in (("a", 1.0), ("b", -1.0)):
-            cross, rodn = f"cross_{i}{side}", f"rod_{i}{side}"
-            cs = CROSS["size"]
-            o += [f'  <link name="{cross}">',
-                  inertial(CROSS["mass"], (0, 0, 0), box_inertia(CROSS["mass"], cs, cs, cs)).rstrip("\n"),
-                  geometry(f'<box size="{cs} {cs} {cs}"/>', material="steel").rstrip("\n"),
-                  '  </link>',
-                  f'  <joint name="elbow_{i}{side}_swing" type="revolute">',
-                  f'    <parent link="upper_arm_{i}"/><child link="{cross}"/>',
-                  f'    <origin xyz="{fmt((LB, s * WIDTH / 2, 0))}" rpy="0 {beta:.12g} 0"/>',
-                  '    <axis xyz="0 1 0"/>',
-                  '    <limit lower="-1.2" upper="1.2" effort="0" velocity="50"/>',
-                  '  </joint>',
-                  f'  <link name="{rodn}">',
+            rodn = f"rod_{i}{side}"
+            # The rod is a free body in the tree; its two ball joints are loop closures.
+            o += [f'  <link name="{rodn}">',
                   inertial(rm, rcom, ri).rstrip("\n"),
                   geometry(f'<cylinder radius="{ROD["radius"]}" length="{LA}"/>', (LA / 2, 0, 0), (0, math.pi / 2, 0), material="carbon").rstrip("\n"),
                   '  </link>',
-                  f'  <joint name="elbow_{i}{side}_tilt" type="revolute">',
-                  f'    <parent link="{cross}"/><child link="{rodn}"/>',
-                  '    <origin xyz="0 0 0" rpy="0 0 0"/>',
-                  '    <axis xyz="0 0 1"/>',
-                  '    <limit lower="-0.6" upper="0.6" effort="0" velocity="50"/>',
+                  f'  <joint name="rod_{i}{side}_free" type="floating">',
+                  f'    <parent link="upper_arm_{i}"/><child link="{rodn}"/>',
+                  f'    <origin xyz="{fmt((LB, s * WIDTH / 2, 0))}" rpy="0 {beta:.12g} 0"/>',
                   '  </joint>']
     pm = PLATFORM["mass"]
     o += ['  <link name="platform">',
@@ -188,13 +175,18 @@ def main():
           '    <parent link="platform"/><child link="nozzle"/>',
           f'    <origin xyz="0 0 {-PLATFORM["thickness"] / 2 - nl}" rpy="0 0 0"/>',
           '  </joint>']
-    # Loop closures: each rod's lower ball joint on the platform (Isaac Sim loop_joint convention).
+    # Loop closures: the four ball joints of each parallelogram, two on the elbow and two on
+    # the platform (Isaac Sim loop_joint convention).
     for i, phi in enumerate(PHI, start=1):
         u = (math.cos(phi), math.sin(phi), 0.0)
         t = (-math.sin(phi), math.cos(phi), 0.0)
         for side, s in (("a", 1.0), ("b", -1.0)):
             p = (r * u[0] + s * WIDTH / 2 * t[0], r * u[1] + s * WIDTH / 2 * t[1], 0.0)
-            o += [f'  <loop_joint name="ball_{i}{side}" type="spherical">',
+            o += [f'  <loop_joint name="elbow_ball_{i}{side}" type="spherical">',
+                  f'    <link1 link="rod_{i}{side}" xyz="0 0 0" rpy="0 0 0"/>',
+                  f'    <link2 link="upper_arm_{i}" xyz="{fmt((LB, s * WIDTH / 2, 0))}" rpy="0 0 0"/>',
+                  '  </loop_joint>',
+                  f'  <loop_joint name="wrist_ball_{i}{side}" type="spherical">',
                   f'    <link1 link="rod_{i}{side}" xyz="{LA} 0 0" rpy="0 0 0"/>',
                   f'    <link2 link="platform" xyz="{fmt(p)}" rpy="0 0 0"/>',
                   '  </loop_joint>']

@@ -63,9 +63,9 @@ fn gravity_holding_torque_at_home_matches_a_hand_calculation() {
     let (fx, fz) = (tension * dx / la, tension * dz / la);
     let rod_moment = -(ex * fz - ez * fx); // about +t, positive = elbow down
     let arm_moment = 0.486 * g * 0.164_197_531 * t0.cos();
-    let elbow_moment = (2.0 * 0.02 + 2.0 * rod / 2.0) * g * lb * t0.cos();
+    let elbow_moment = (2.0 * rod / 2.0) * g * lb * t0.cos(); // the upper halves of both rods
     let hand = -(rod_moment + arm_moment + elbow_moment);
-    assert!((hand + 2.7055).abs() < 1e-3, "hand value {hand}");
+    assert!((hand + 2.5688).abs() < 1e-3, "hand value {hand}");
     let theta = m.kinematics.ik(&m.kinematics.home).unwrap();
     let analytic = statics::holding_torques(&m.kinematics, &m.masses, &theta, 0.0, Vector3::zeros()).unwrap();
     for t in analytic {
@@ -114,4 +114,25 @@ fn joint_angle_is_absolute_and_unwrapped_and_torque_reacts_on_the_parent() {
     let a = plant.joint_angle(k);
     assert!(a > std::f64::consts::TAU * 2.0, "unwrapped past two turns: {a}");
     assert!((plant.joint_velocity(k) - 6.0).abs() < 0.02);
+}
+
+#[test]
+fn link_colliders_are_optional_and_the_links_never_touch_each_other() {
+    let m = model();
+    let theta = m.kinematics.ik(&m.kinematics.home).unwrap();
+    let hold = statics::holding_torques(&m.kinematics, &m.masses, &theta, 0.0, Vector3::zeros()).unwrap();
+    let shapes: usize = m.mechanism.links.iter().map(|l| l.collisions.len()).sum();
+    for link_colliders in [false, true] {
+        let cfg = PhysicsConfig { link_colliders, ..Default::default() };
+        let (mut plant, io) = DeltaIo::build_plant(&m, &cfg, 0.0, true);
+        assert_eq!(plant.world.colliders.len(), if link_colliders { shapes } else { 0 });
+        for _ in 0..300 {
+            io.set_torques(&mut plant, hold);
+            plant.step();
+        }
+        // the rods end inside the platform disc at the lower ball joints: still no pair may collide
+        assert_eq!(plant.world.narrow_phase.contact_pairs().filter(|p| p.has_any_active_contact()).count(), 0);
+        let drift = (io.platform_position(&plant) - m.kinematics.home).norm();
+        assert!(drift < 0.1e-3, "colliders = {link_colliders}: platform drifted {} mm", drift * 1e3);
+    }
 }

@@ -3,9 +3,10 @@
 
 use serde::Serialize;
 
-use super::print_json;
+use super::{print_json, SolverArgs};
 use super::run::{default_scenario, execute_scenario};
 use crate::error::{Error, Result};
+use crate::plant::PhysicsConfig;
 use crate::scenario::{ControllerKind, Scenario};
 use crate::telemetry::rerun_sink::RerunTarget;
 
@@ -14,6 +15,7 @@ pub struct BenchReport {
     pub scenario: String,
     pub dt_s: f64,
     pub substeps: usize,
+    pub pgs_iterations: usize,
     pub repeats: usize,
     pub steps_per_second: f64,
     pub real_time_factor: f64,
@@ -41,10 +43,10 @@ struct Timing {
     closure_mm: f64,
 }
 
-fn once(target: Option<&RerunTarget>) -> Result<Timing> {
+fn once(physics: &PhysicsConfig, target: Option<&RerunTarget>) -> Result<Timing> {
     let mut s = Scenario::load(&default_scenario())?;
     s.compare = vec![ControllerKind::FuzzyPid];
-    s.physics.dt_s = 1e-3;
+    s.physics = physics.clone();
     let runs = execute_scenario(s, false, target)?;
     let r = &runs.report.results[0];
     Ok(Timing {
@@ -56,26 +58,29 @@ fn once(target: Option<&RerunTarget>) -> Result<Timing> {
     })
 }
 
-pub fn run(repeats: usize, json: bool) -> Result<()> {
+/// `solver` overrides the physics defaults (dt 1 ms and the default solver), e.g. to
+/// trace the speed/accuracy frontier.
+pub fn run(repeats: usize, json: bool, solver: &SolverArgs) -> Result<()> {
     if repeats == 0 {
         return Err(Error::Input("--repeats must be at least 1".into()));
     }
+    let physics = solver.physics()?;
     let dir = tempfile::tempdir().map_err(|e| Error::Runtime(e.to_string()))?;
     let rrd = RerunTarget::Save(dir.path().join("bench.rrd"));
     let (mut off, mut on) = (Vec::new(), Vec::new());
     for _ in 0..repeats {
-        off.push(once(None)?);
-        on.push(once(Some(&rrd))?);
+        off.push(once(&physics, None)?);
+        on.push(once(&physics, Some(&rrd))?);
     }
     // the fastest repeat of each: the least disturbed by the rest of the machine
     let best = |v: &[Timing]| v.iter().min_by(|a, b| a.wall_s.total_cmp(&b.wall_s)).map(|t| (t.sim_s / t.wall_s, t.steps as f64 / t.wall_s, 1.0 - t.physics_wall_s / t.wall_s)).unwrap();
     let (rtf, sps, non_physics) = best(&off);
     let (rtf_rerun, _, _) = best(&on);
-    let s = Scenario::load(&default_scenario())?;
     let report = BenchReport {
-        scenario: s.display_name(),
-        dt_s: 1e-3,
-        substeps: s.physics.substeps,
+        scenario: Scenario::load(&default_scenario())?.display_name(),
+        dt_s: physics.dt_s,
+        substeps: physics.substeps,
+        pgs_iterations: physics.pgs_iterations,
         repeats,
         steps_per_second: sps,
         real_time_factor: rtf,
@@ -88,7 +93,13 @@ pub fn run(repeats: usize, json: bool) -> Result<()> {
     if json {
         print_json(&report);
     } else {
-        println!("bench: {} with fuzzy PID, dt = 1 ms, {} substeps, best of {repeats}", report.scenario, report.substeps);
+        println!(
+            "bench: {} with fuzzy PID, dt = {} ms, {} substeps x {} PGS iterations, best of {repeats}",
+            report.scenario,
+            report.dt_s * 1e3,
+            report.substeps,
+            report.pgs_iterations
+        );
         println!("  steps_per_second        {:>10.0}", report.steps_per_second);
         println!("  real_time_factor        {:>10.2}   (target >= 50)", report.real_time_factor);
         println!("  real_time_factor_rerun  {:>10.2}   ({:.0} % of rerun off; target >= 75 %)", report.real_time_factor_rerun, 100.0 * report.rerun_speed_ratio);

@@ -63,6 +63,8 @@ pub enum Command {
         repeats: usize,
         #[arg(long)]
         json: bool,
+        #[command(flatten)]
+        solver: SolverArgs,
     },
     /// The fuzzy rule base: evaluate it or draw its control surfaces.
     Fuzzy {
@@ -153,7 +155,7 @@ pub fn run(cli: Cli) -> Result<()> {
             run::run(scenario, json, csv, target)
         }
         Some(Command::Report { out, json }) => report::run(out, json),
-        Some(Command::Bench { repeats, json }) => bench::run(repeats, json),
+        Some(Command::Bench { repeats, json, solver }) => bench::run(repeats, json, &solver),
         Some(Command::Kin { op }) => kin::run(op),
         Some(Command::Fuzzy { op }) => fuzzy::run(op),
         Some(Command::Model { common }) => summary::run(&common),

@@ -70,10 +70,17 @@ impl DeltaGeometry {
         if m.actuators.len() != 3 {
             return Err(err(format!("a Delta needs 3 actuated shoulders (<transmission>), found {}", m.actuators.len())));
         }
-        let platform_links: Vec<LinkId> = m.closures.iter().map(|c| c.link2).collect();
-        let platform = *platform_links.first().ok_or_else(|| err("no <loop_joint> closes the forearms".into()))?;
+        // the platform is the link that closes the forearm loops away from the arms
+        let arm_links: Vec<LinkId> = m
+            .actuators
+            .iter()
+            .filter_map(|a| m.joint_id(&a.joint))
+            .flat_map(|j| links_below(m, m.joints[j].child).into_iter().chain([m.joints[j].child]))
+            .collect();
+        let platform_links: Vec<LinkId> = m.closures.iter().map(|c| c.link2).filter(|l| !arm_links.contains(l)).collect();
+        let platform = *platform_links.first().ok_or_else(|| err("no <loop_joint> closes the forearms on a platform".into()))?;
         if platform_links.iter().any(|&l| l != platform) {
-            return Err(err("every <loop_joint> must have the moving platform as link2".into()));
+            return Err(err("the forearm <loop_joint>s must all end on one moving platform (as link2)".into()));
         }
         let home = m.links[platform].zero_pose.translation.vector;
         let z = Vector3::z();
@@ -94,11 +101,11 @@ impl DeltaGeometry {
             }
             let elbow = Point3::from((elbows[0].coords + elbows[1].coords) / 2.0);
             // forearm ends: the loop closures on the platform for this arm's rods
-            let rods = rod_links_below(m, arm);
+            let rods = links_below(m, arm);
             let lowers: Vec<(Point3<f64>, Point3<f64>)> = m
                 .closures
                 .iter()
-                .filter(|c| rods.contains(&c.link1))
+                .filter(|c| rods.contains(&c.link1) && c.link2 == platform)
                 .map(|c| (m.closure_anchor_world(c.link1, &c.anchor1), m.closure_anchor_world(c.link2, &c.anchor2)))
                 .collect();
             if lowers.len() != 2 {
@@ -153,7 +160,7 @@ impl DeltaGeometry {
 }
 
 /// All links in the subtree below `link`.
-fn rod_links_below(m: &Mechanism, link: LinkId) -> Vec<LinkId> {
+fn links_below(m: &Mechanism, link: LinkId) -> Vec<LinkId> {
     let mut out = Vec::new();
     let mut stack = vec![link];
     while let Some(l) = stack.pop() {

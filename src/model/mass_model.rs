@@ -16,7 +16,7 @@ pub struct ArmMass {
     pub arm_kg: f64,
     pub com_along_m: f64,
     pub com_normal_m: f64,
-    /// Cross pieces and the upper share of the rods, which move with the elbow.
+    /// The upper share of the rods (and anything else on the elbow side), which moves with the elbow.
     pub elbow_kg: f64,
 }
 
@@ -43,7 +43,7 @@ impl DeltaMassModel {
             let mut elbow_kg = 0.0;
             for l in subtree(m, arm.upper_arm_link).into_iter().skip(1) {
                 let mass = m.links[l].inertial.mass_kg;
-                match m.closures.iter().find(|c| c.link1 == l) {
+                match m.closures.iter().find(|c| c.link1 == l && c.link2 == g.platform_link) {
                     Some(c) => {
                         // split the rod between its top joint and its closure anchor by lever rule
                         let top: Point3<f64> = m.links[l].zero_pose.translation.vector.into();

@@ -440,7 +440,8 @@ mod tests {
     #[test]
     fn default_model_loads_with_closed_loops() {
         let m = load_mechanism(Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/models/delta.urdf"))).unwrap();
-        assert_eq!(m.closures.len(), 6);
+        // four ball joints per parallelogram forearm
+        assert_eq!(m.closures.len(), 12);
         assert_eq!(m.actuators.len(), 3);
         assert_eq!(m.links[m.root].name, "base");
         for c in &m.closures {

@@ -30,6 +30,11 @@ pub struct PhysicsConfig {
     pub formulation: Formulation,
     /// Gravity along −z (m/s²).
     pub gravity_m_s2: f64,
+    /// Give the links rapier colliders from their URDF collision shapes. Off by default:
+    /// nothing in the world can touch the links (the links never touch each other and
+    /// lamp clearance is a parry query), and the colliders' bounding-box updates cost
+    /// a fifth of a step.
+    pub link_colliders: bool,
 }
 
 impl Default for PhysicsConfig {
@@ -37,12 +42,13 @@ impl Default for PhysicsConfig {
         PhysicsConfig {
             dt_s: 1e-3,
             substeps: 4,
-            pgs_iterations: 2,
+            pgs_iterations: 8,
             warmstart: true,
             joint_natural_frequency_hz: 1.0e6,
             joint_damping_ratio: 1.0,
             formulation: Formulation::Impulse,
             gravity_m_s2: crate::kinematics::statics::GRAVITY_M_S2,
+            link_colliders: false,
         }
     }
 }

@@ -2,6 +2,9 @@
 
 use nalgebra::{Isometry3, Matrix3, Point3, Quaternion, Translation3, UnitQuaternion, Vector3};
 use rapier3d_f64::math::{Matrix, Pose, Rotation, Vector};
+use rapier3d_f64::parry::shape::{Ball, Cuboid, Cylinder, SharedShape};
+
+use crate::model::mechanism::Shape;
 
 pub fn vec(v: &Vector3<f64>) -> Vector {
     Vector::new(v.x, v.y, v.z)
@@ -38,4 +41,19 @@ pub fn to_na_pose(p: &Pose) -> Isometry3<f64> {
         Translation3::new(p.translation.x, p.translation.y, p.translation.z),
         UnitQuaternion::new_unchecked(Quaternion::new(r.w, r.x, r.y, r.z)),
     )
+}
+
+/// A URDF shape as a parry shape and its pose in the link frame. parry cylinders run
+/// along y, URDF ones along z.
+pub fn shape(s: &Shape) -> (SharedShape, Pose) {
+    use crate::model::mechanism::ShapeKind;
+    let (shape, align) = match &s.kind {
+        ShapeKind::Box { size } => (SharedShape::new(Cuboid::new(vec(&(size / 2.0)))), Pose::IDENTITY),
+        ShapeKind::Sphere { radius } => (SharedShape::new(Ball::new(*radius)), Pose::IDENTITY),
+        ShapeKind::Cylinder { radius, length } => (
+            SharedShape::new(Cylinder::new(length / 2.0, *radius)),
+            Pose::from_rotation(Rotation::from_rotation_x(std::f64::consts::FRAC_PI_2)),
+        ),
+    };
+    (shape, pose(&s.origin) * align)
 }

@@ -8,7 +8,7 @@ use rapier3d_f64::math::{Pose, Vector};
 
 use super::config::{Formulation, PhysicsConfig};
 use super::convert;
-use crate::model::mechanism::{JointFriction, JointId, JointKind, LinkId, Mechanism, ShapeKind};
+use crate::model::mechanism::{JointFriction, JointId, JointKind, LinkId, Mechanism};
 
 /// Coulomb friction is smoothed as τc·tanh(ω/ω_s) so the solver never sees a jump.
 const COULOMB_SMOOTHING_RAD_S: f64 = 0.01;
@@ -66,6 +66,10 @@ impl MechanismPlant {
         world.integration_parameters.num_internal_pgs_iterations = cfg.pgs_iterations;
         world.integration_parameters.warmstart_joints = cfg.warmstart;
         world.integration_parameters.warmstart_coefficient = if cfg.warmstart { 1.0 } else { 0.0 };
+        // no colliders take part by default, so continuous collision detection has nothing to sweep
+        if !cfg.link_colliders {
+            world.integration_parameters.max_ccd_substeps = 0;
+        }
         let softness = SpringCoefficients::new(cfg.joint_natural_frequency_hz, cfg.joint_damping_ratio);
         // the mechanism's links never touch each other; other geometry may still touch them
         let groups = InteractionGroups::new(Group::GROUP_1, !Group::GROUP_1, InteractionTestMode::And);
@@ -101,9 +105,9 @@ impl MechanismPlant {
             let builder = if id == m.root { RigidBodyBuilder::fixed() } else { RigidBodyBuilder::dynamic() };
             let body = builder.pose(convert::pose(&link.zero_pose)).additional_mass_properties(props).can_sleep(false).build();
             let handle = world.bodies.insert(body);
-            for shape in &link.collisions {
-                let (builder, local) = collider_for(&shape.kind, &shape.origin);
-                let collider = builder.position(convert::pose(&local)).density(0.0).collision_groups(groups).build();
+            for shape in link.collisions.iter().filter(|_| cfg.link_colliders) {
+                let (shape, local) = convert::shape(shape);
+                let collider = ColliderBuilder::new(shape).position(local).density(0.0).collision_groups(groups).build();
                 world.colliders.insert_with_parent(collider, handle, &mut world.bodies);
             }
             bodies.push(handle);
@@ -300,17 +304,5 @@ impl MechanismPlant {
             let body = &self.world.bodies[*b];
             body.position().is_finite() && body.linvel().is_finite() && body.angvel().is_finite()
         })
-    }
-}
-
-/// rapier collider for a URDF shape; rapier cylinders run along y, URDF ones along z.
-fn collider_for(kind: &ShapeKind, origin: &Isometry3<f64>) -> (ColliderBuilder, Isometry3<f64>) {
-    match kind {
-        ShapeKind::Box { size } => (ColliderBuilder::cuboid(size.x / 2.0, size.y / 2.0, size.z / 2.0), *origin),
-        ShapeKind::Sphere { radius } => (ColliderBuilder::ball(*radius), *origin),
-        ShapeKind::Cylinder { radius, length } => {
-            let y_to_z = nalgebra::UnitQuaternion::from_axis_angle(&Vector3::x_axis(), std::f64::consts::FRAC_PI_2);
-            (ColliderBuilder::cylinder(length / 2.0, *radius), origin * Isometry3::from_parts(nalgebra::Translation3::identity(), y_to_z))
-        }
     }
 }

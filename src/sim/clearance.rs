@@ -2,9 +2,8 @@
 //! collision shapes (posed by the physics) and the lamp cylinder.
 
 use parry3d_f64::math::Pose;
-use parry3d_f64::shape::{Ball, Cuboid, Cylinder, SharedShape};
+use parry3d_f64::shape::{Cylinder, SharedShape};
 
-use crate::model::mechanism::ShapeKind;
 use crate::model::DeltaModel;
 use crate::plant::{convert, MechanismPlant};
 use crate::scenario::lamp::LampSpec;
@@ -17,18 +16,6 @@ pub struct LampClearance {
     lamp_pose: Pose,
 }
 
-/// parry cylinders run along y; URDF ones along z.
-fn shape(kind: &ShapeKind) -> (SharedShape, Pose) {
-    match kind {
-        ShapeKind::Box { size } => (SharedShape::new(Cuboid::new(convert::vec(&(size / 2.0)))), Pose::IDENTITY),
-        ShapeKind::Sphere { radius } => (SharedShape::new(Ball::new(*radius)), Pose::IDENTITY),
-        ShapeKind::Cylinder { radius, length } => (
-            SharedShape::new(Cylinder::new(length / 2.0, *radius)),
-            Pose::from_rotation(parry3d_f64::math::Rotation::from_rotation_x(std::f64::consts::FRAC_PI_2)),
-        ),
-    }
-}
-
 impl LampClearance {
     pub fn new(model: &DeltaModel, lamp: &LampSpec) -> Self {
         let m = &model.mechanism;
@@ -36,10 +23,7 @@ impl LampClearance {
         let nozzle = m.links[nozzle_link]
             .collisions
             .iter()
-            .map(|s| {
-                let (sh, align) = shape(&s.kind);
-                (sh, convert::pose(&s.origin) * align)
-            })
+            .map(convert::shape)
             .collect();
         let top = model.kinematics.work_to_base(nalgebra::Vector3::from(lamp.centre_mm) * 1e-3);
         let h = lamp.height_mm * 1e-3;
