@@ -97,3 +97,22 @@ fn main_command_without_arguments_runs_the_paper_step() {
     assert!(out.contains("home theta = (4.062733, 4.062733, 4.062733) deg"), "{out}");
     assert!(out.contains("scenario paper_step") && out.contains("fuzzy_pid") && out.contains("x.settling_time_s"), "{out}");
 }
+
+#[test]
+fn bench_reports_its_figures_and_takes_solver_overrides() {
+    let v = json(&["bench", "--repeats", "1", "--json"]);
+    for key in ["steps_per_second", "real_time_factor", "real_time_factor_rerun", "rerun_speed_ratio", "non_physics_share"] {
+        assert!(v[key].as_f64().is_some_and(|x| x > 0.0 && x.is_finite()), "{key}: {}", v[key]);
+    }
+    assert_eq!(v["substeps"], 4);
+    assert_eq!(v["pgs_iterations"], 8);
+    // accuracy is a real outcome of the default solver, unlike the timings
+    let closure = v["max_closure_error_mm"].as_f64().unwrap();
+    assert!(closure > 0.0 && closure <= 0.01, "closure {closure} mm");
+    let v = json(&["bench", "--repeats", "1", "--substeps", "2", "--pgs-iterations", "1", "--json"]);
+    assert_eq!(v["substeps"], 2);
+    assert!(v["max_closure_error_mm"].as_f64().unwrap() > closure, "fewer substeps, larger residual");
+    let (code, _, err) = run(&["bench", "--substeps", "0"]);
+    assert_eq!(code, 2);
+    assert!(err.contains("--substeps"), "{err}");
+}
