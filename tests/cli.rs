@@ -115,4 +115,8 @@ fn bench_reports_its_figures_and_takes_solver_overrides() {
     let (code, _, err) = run(&["bench", "--substeps", "0"]);
     assert_eq!(code, 2);
     assert!(err.contains("--substeps"), "{err}");
+    // one substep lets the closures open past the watchdog's 1 mm: no speed from a stopped run
+    let (code, out, err) = run(&["bench", "--repeats", "1", "--substeps", "1", "--pgs-iterations", "1", "--json"]);
+    assert_eq!(code, 1, "{out}");
+    assert!(err.contains("watchdog") && err.contains("closure residual"), "{err}");
 }

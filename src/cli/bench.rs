@@ -48,6 +48,8 @@ fn once(physics: &PhysicsConfig, target: Option<&RerunTarget>) -> Result<Timing>
     s.compare = vec![ControllerKind::FuzzyPid];
     s.physics = physics.clone();
     let runs = execute_scenario(s, false, target)?;
+    // a run the watchdog stopped has no speed worth reporting
+    runs.report.check_complete()?;
     let r = &runs.report.results[0];
     Ok(Timing {
         sim_s: runs.frames[0].1.last().map_or(0.0, |f| f.t),

@@ -65,6 +65,10 @@ pub fn run(out: Option<PathBuf>, json: bool) -> Result<()> {
     let literal = execute_scenario(literal, false, None)?;
     let dist = execute_scenario(load("paper_disturbance.toml")?, false, None)?;
     let sine = execute_scenario(load("paper_sine.toml")?, false, None)?;
+    // figures of a run the watchdog stopped would misstate the experiment
+    for runs in [&step, &literal, &dist, &sine] {
+        runs.report.check_complete()?;
+    }
 
     let step_sets = [("pid", frames(&step, "pid"), PID), ("fuzzy_pid (tuned)", frames(&step, "fuzzy_pid"), FUZZY), ("fuzzy_pid (paper's ±0.01)", frames(&literal, "fuzzy_pid"), LITERAL)];
     let panels: Vec<Panel> = (0..3).map(|a| Panel { title: format!("{} position (FK of encoders)", AXES[a]), y_label: format!("{} (mm)", AXES[a]), series: series(&step_sets, a, position, true) }).collect();

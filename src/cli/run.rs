@@ -40,6 +40,16 @@ pub struct RunReport {
     pub max_closure_error_mm: f64,
 }
 
+impl RunReport {
+    /// Err (a run-time failure) when a controller's run stopped early, with its diagnosis.
+    pub fn check_complete(&self) -> Result<()> {
+        match self.results.iter().find(|r| r.aborted.is_some()) {
+            Some(r) => Err(Error::Runtime(format!("{}: {}", r.controller, r.aborted.as_deref().unwrap_or_default()))),
+            None => Ok(()),
+        }
+    }
+}
+
 /// Records every frame and ticks a progress bar.
 struct Recorder {
     frames: Vec<Frame>,
@@ -165,10 +175,7 @@ pub fn run(scenario: Option<PathBuf>, json: bool, csv: Option<PathBuf>, rerun_ta
             println!("recording: {}   open it with `rerun {}` ({})", p.display(), p.display(), rerun_sink::VIEWER_INSTALL_HINT);
         }
     }
-    if let Some(r) = runs.report.results.iter().find(|r| r.aborted.is_some()) {
-        return Err(Error::Runtime(format!("{}: {}", r.controller, r.aborted.as_deref().unwrap_or_default())));
-    }
-    Ok(())
+    runs.report.check_complete()
 }
 
 pub fn default_scenario() -> PathBuf {
