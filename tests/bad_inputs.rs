@@ -28,8 +28,8 @@ const CASES: &[(&str, &[&str])] = &[
     ("csv_over_scenario.toml", &["csv_over_scenario.toml", "outputs.csv", "would overwrite an input file"]),
     ("model_zero_resistance.toml", &["zero_resistance.urdf", "<motor>", "resistance_ohm", "must be > 0"]),
     ("model_malformed.toml", &["malformed.urdf", "XML"]),
-    ("model_dangling_closure.toml", &["dangling_closure.urdf", "<loop_joint name=\"ball_1a\">", "unknown link `platfrom`"]),
-    ("model_far_closure.toml", &["far_closure.urdf", "<loop_joint name=\"ball_1a\">", "mm apart at the zero pose"]),
+    ("model_dangling_closure.toml", &["dangling_closure.urdf", "<loop_joint name=\"wrist_ball_1a\">", "unknown link `platfrom`"]),
+    ("model_far_closure.toml", &["far_closure.urdf", "<loop_joint name=\"wrist_ball_1a\">", "mm apart at the zero pose"]),
     ("model_negative_inertia.toml", &["negative_inertia.urdf", "<link name=\"platform\"> <inertial>", "not positive definite"]),
 ];
 
