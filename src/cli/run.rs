@@ -1,7 +1,7 @@
 //! `delta-twin run SCENARIO`: headless runs of every controller the scenario
 //! compares, a comparison table (or JSON), and an optional CSV time series.
 
-use indicatif::{ProgressBar, ProgressStyle};
+use indicatif::{MultiProgress, ProgressBar, ProgressStyle};
 use serde::Serialize;
 use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
@@ -12,7 +12,7 @@ use crate::metrics::{self, RunMetrics};
 use crate::model::DeltaModel;
 use crate::plant::MechanismPlant;
 use crate::scenario::config::same_file;
-use crate::scenario::Scenario;
+use crate::scenario::{ControllerKind, Scenario};
 use crate::sim::{self, closed_loop, Fanout, Frame, Observer};
 use crate::telemetry::rerun_sink::{self, RerunObserver, RerunTarget};
 
@@ -36,6 +36,7 @@ pub struct RunReport {
     pub file: String,
     pub duration_s: f64,
     pub results: Vec<ControllerResult>,
+    /// Simulated seconds of all controllers per wall-clock second (they run in parallel).
     pub real_time_factor: f64,
     pub max_closure_error_mm: f64,
 }
@@ -96,40 +97,31 @@ pub fn execute_scenario(mut scenario: Scenario, progress: bool, rerun_target: Op
     if let (Some(rec), Some(lamp)) = (&recording, &scenario.lamp) {
         rerun_sink::log_lamp(rec, &model, lamp)?;
     }
+    // the controllers' runs are independent: one thread each (the machine has 2 cores)
+    let bars = progress.then(MultiProgress::new);
+    let started = std::time::Instant::now();
+    let outcomes: Vec<Result<(ControllerResult, Vec<Frame>)>> = std::thread::scope(|threads| {
+        let running: Vec<_> = scenario
+            .compare
+            .iter()
+            .map(|&kind| {
+                let bar = bars.as_ref().map(|m| m.add(progress_bar(kind.name(), scenario.duration_s)));
+                let (model, scenario, recording) = (&model, &scenario, recording.as_ref());
+                threads.spawn(move || run_controller(model, scenario, kind, bar, recording))
+            })
+            .collect();
+        running.into_iter().map(|t| t.join().unwrap_or_else(|_| Err(Error::Runtime("a controller's run panicked".into())))).collect()
+    });
     let mut results = Vec::new();
     let mut frames_out = Vec::new();
-    let (mut sim_s, mut wall_s, mut closure) = (0.0, 0.0, 0.0f64);
-    for &kind in &scenario.compare {
-        let bar = progress.then(|| {
-            let b = ProgressBar::new((scenario.duration_s * 1000.0) as u64);
-            b.set_style(ProgressStyle::with_template("{prefix:>10} [{bar:40}] {pos}/{len} ms sim ({elapsed})").unwrap().progress_chars("=> "));
-            b.set_prefix(kind.name());
-            b
-        });
-        let mut rec = Recorder { frames: Vec::new(), bar };
-        let mut live = recording.as_ref().map(|r| RerunObserver::new(r, kind.name(), scenario.control.rate_hz, scenario.outputs.rerun_rate_hz));
-        let outcome = {
-            let mut observers: Vec<&mut dyn Observer> = vec![&mut rec];
-            if let Some(l) = live.as_mut() {
-                observers.push(l);
-            }
-            sim::run(&model, &scenario, kind, &mut Fanout(observers))?
-        };
-        if let Some(l) = live.as_mut() {
-            l.flush();
-            if let Some(e) = l.error() {
-                return Err(Error::Runtime(format!("rerun logging failed: {e}")));
-            }
-        }
-        if let Some(b) = &rec.bar {
-            b.finish_and_clear();
-        }
-        let m = metrics::compute(&scenario, &rec.frames);
-        sim_s += rec.frames.last().map_or(0.0, |f| f.t);
-        wall_s += outcome.wall_s;
-        closure = closure.max(m.max_closure_error_mm);
-        results.push(ControllerResult { controller: kind.name(), metrics: m, aborted: outcome.aborted, physics_steps: outcome.physics_steps, wall_s: outcome.wall_s, physics_wall_s: outcome.physics_wall_s });
-        frames_out.push((kind.name(), rec.frames));
+    let elapsed_s = started.elapsed().as_secs_f64();
+    let (mut sim_s, mut closure) = (0.0, 0.0f64);
+    for outcome in outcomes {
+        let (result, frames) = outcome?;
+        sim_s += frames.last().map_or(0.0, |f| f.t);
+        closure = closure.max(result.metrics.max_closure_error_mm);
+        frames_out.push((result.controller, frames));
+        results.push(result);
     }
     if let (Some(rec), Some(t)) = (recording, &target) {
         rerun_sink::finish(rec, t)?;
@@ -139,10 +131,55 @@ pub fn execute_scenario(mut scenario: Scenario, progress: bool, rerun_target: Op
         file: path.display().to_string(),
         duration_s: scenario.duration_s,
         results,
-        real_time_factor: if wall_s > 0.0 { sim_s / wall_s } else { 0.0 },
+        real_time_factor: if elapsed_s > 0.0 { sim_s / elapsed_s } else { 0.0 },
         max_closure_error_mm: closure,
     };
     Ok(Runs { scenario, model, report, frames: frames_out })
+}
+
+fn progress_bar(name: &str, duration_s: f64) -> ProgressBar {
+    let b = ProgressBar::new((duration_s * 1000.0) as u64);
+    b.set_style(ProgressStyle::with_template("{prefix:>10} [{bar:40}] {pos}/{len} ms sim ({elapsed})").unwrap().progress_chars("=> "));
+    b.set_prefix(name.to_string());
+    b
+}
+
+/// One controller's closed-loop run, recorded (and streamed to rerun when asked), with its metrics.
+fn run_controller(
+    model: &DeltaModel,
+    scenario: &Scenario,
+    kind: ControllerKind,
+    bar: Option<ProgressBar>,
+    recording: Option<&rerun::RecordingStream>,
+) -> Result<(ControllerResult, Vec<Frame>)> {
+    let mut rec = Recorder { frames: Vec::new(), bar };
+    let mut live = recording.map(|r| RerunObserver::new(r, kind.name(), scenario.control.rate_hz, scenario.outputs.rerun_rate_hz));
+    let outcome = {
+        let mut observers: Vec<&mut dyn Observer> = vec![&mut rec];
+        if let Some(l) = live.as_mut() {
+            observers.push(l);
+        }
+        sim::run(model, scenario, kind, &mut Fanout(observers))?
+    };
+    if let Some(l) = live.as_mut() {
+        l.flush();
+        if let Some(e) = l.error() {
+            return Err(Error::Runtime(format!("rerun logging failed: {e}")));
+        }
+    }
+    if let Some(b) = &rec.bar {
+        b.finish_and_clear();
+    }
+    let m = metrics::compute(scenario, &rec.frames);
+    let result = ControllerResult {
+        controller: kind.name(),
+        metrics: m,
+        aborted: outcome.aborted,
+        physics_steps: outcome.physics_steps,
+        wall_s: outcome.wall_s,
+        physics_wall_s: outcome.physics_wall_s,
+    };
+    Ok((result, rec.frames))
 }
 
 pub fn run(scenario: Option<PathBuf>, json: bool, csv: Option<PathBuf>, rerun_target: Option<RerunTarget>) -> Result<()> {
@@ -235,5 +272,5 @@ pub fn print_table(r: &RunReport) {
         r.results.iter().for_each(|c| print!("{:>14}", fmt(c.metrics.min_clearance_mm)));
         println!();
     }
-    println!("real-time factor {:.1}", r.real_time_factor);
+    println!("real-time factor {:.1} (simulated seconds of all controllers per wall-clock second)", r.real_time_factor);
 }
