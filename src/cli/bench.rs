@@ -6,7 +6,6 @@ use serde::Serialize;
 use super::{print_json, SolverArgs};
 use super::run::{default_scenario, execute_scenario};
 use crate::error::{Error, Result};
-use crate::plant::PhysicsConfig;
 use crate::scenario::{ControllerKind, Scenario};
 use crate::telemetry::rerun_sink::RerunTarget;
 
@@ -43,11 +42,9 @@ struct Timing {
     closure_mm: f64,
 }
 
-fn once(physics: &PhysicsConfig, target: Option<&RerunTarget>) -> Result<Timing> {
-    let mut s = Scenario::load(&default_scenario())?;
-    s.compare = vec![ControllerKind::FuzzyPid];
-    s.physics = physics.clone();
-    let runs = execute_scenario(s, false, target)?;
+/// One run of `scenario` (already set to fuzzy PID and the bench's physics).
+fn once(scenario: &Scenario, target: Option<&RerunTarget>) -> Result<Timing> {
+    let runs = execute_scenario(scenario.clone(), false, target)?;
     // a run the watchdog stopped has no speed worth reporting
     runs.report.check_complete()?;
     let r = &runs.report.results[0];
@@ -66,20 +63,23 @@ pub fn run(repeats: usize, json: bool, solver: &SolverArgs) -> Result<()> {
     if repeats == 0 {
         return Err(Error::Input("--repeats must be at least 1".into()));
     }
-    let physics = solver.physics()?;
+    let mut scenario = Scenario::load(&default_scenario())?;
+    scenario.compare = vec![ControllerKind::FuzzyPid];
+    scenario.physics = solver.physics()?;
+    let physics = &scenario.physics;
     let dir = tempfile::tempdir().map_err(|e| Error::Runtime(e.to_string()))?;
     let rrd = RerunTarget::Save(dir.path().join("bench.rrd"));
     let (mut off, mut on) = (Vec::new(), Vec::new());
     for _ in 0..repeats {
-        off.push(once(&physics, None)?);
-        on.push(once(&physics, Some(&rrd))?);
+        off.push(once(&scenario, None)?);
+        on.push(once(&scenario, Some(&rrd))?);
     }
     // the fastest repeat of each: the least disturbed by the rest of the machine
     let best = |v: &[Timing]| v.iter().min_by(|a, b| a.wall_s.total_cmp(&b.wall_s)).map(|t| (t.sim_s / t.wall_s, t.steps as f64 / t.wall_s, 1.0 - t.physics_wall_s / t.wall_s)).unwrap();
     let (rtf, sps, non_physics) = best(&off);
     let (rtf_rerun, _, _) = best(&on);
     let report = BenchReport {
-        scenario: Scenario::load(&default_scenario())?.display_name(),
+        scenario: scenario.display_name(),
         dt_s: physics.dt_s,
         substeps: physics.substeps,
         pgs_iterations: physics.pgs_iterations,

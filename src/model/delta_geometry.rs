@@ -75,7 +75,7 @@ impl DeltaGeometry {
             .actuators
             .iter()
             .filter_map(|a| m.joint_id(&a.joint))
-            .flat_map(|j| links_below(m, m.joints[j].child).into_iter().chain([m.joints[j].child]))
+            .flat_map(|j| m.subtree(m.joints[j].child))
             .collect();
         let platform_links: Vec<LinkId> = m.closures.iter().map(|c| c.link2).filter(|l| !arm_links.contains(l)).collect();
         let platform = *platform_links.first().ok_or_else(|| err("no <loop_joint> closes the forearms on a platform".into()))?;
@@ -101,11 +101,11 @@ impl DeltaGeometry {
             }
             let elbow = Point3::from((elbows[0].coords + elbows[1].coords) / 2.0);
             // forearm ends: the loop closures on the platform for this arm's rods
-            let rods = links_below(m, arm);
+            let arm_side = m.subtree(arm);
             let lowers: Vec<(Point3<f64>, Point3<f64>)> = m
                 .closures
                 .iter()
-                .filter(|c| rods.contains(&c.link1) && c.link2 == platform)
+                .filter(|c| arm_side.contains(&c.link1) && c.link2 == platform)
                 .map(|c| (m.closure_anchor_world(c.link1, &c.anchor1), m.closure_anchor_world(c.link2, &c.anchor2)))
                 .collect();
             if lowers.len() != 2 {
@@ -157,17 +157,4 @@ impl DeltaGeometry {
             arms,
         })
     }
-}
-
-/// All links in the subtree below `link`.
-fn links_below(m: &Mechanism, link: LinkId) -> Vec<LinkId> {
-    let mut out = Vec::new();
-    let mut stack = vec![link];
-    while let Some(l) = stack.pop() {
-        for j in m.child_joints(l) {
-            out.push(j.child);
-            stack.push(j.child);
-        }
-    }
-    out
 }

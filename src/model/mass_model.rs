@@ -7,7 +7,7 @@ use nalgebra::{Point3, Vector3};
 use serde::Serialize;
 
 use super::delta_geometry::DeltaGeometry;
-use super::mechanism::{LinkId, Mechanism};
+use super::mechanism::Mechanism;
 
 #[derive(Debug, Clone, Serialize)]
 pub struct ArmMass {
@@ -29,7 +29,7 @@ pub struct DeltaMassModel {
 
 impl DeltaMassModel {
     pub fn from_mechanism(m: &Mechanism, g: &DeltaGeometry) -> Self {
-        let mut platform_kg: f64 = subtree(m, g.platform_link).iter().map(|&l| m.links[l].inertial.mass_kg).sum();
+        let mut platform_kg: f64 = m.subtree(g.platform_link).iter().map(|&l| m.links[l].inertial.mass_kg).sum();
         let mut arms = Vec::new();
         for arm in &g.arms {
             let link = &m.links[arm.upper_arm_link];
@@ -41,7 +41,7 @@ impl DeltaMassModel {
             let a = t0c * u - t0s * z;
             let n = -t0s * u - t0c * z;
             let mut elbow_kg = 0.0;
-            for l in subtree(m, arm.upper_arm_link).into_iter().skip(1) {
+            for l in m.subtree(arm.upper_arm_link).into_iter().skip(1) {
                 let mass = m.links[l].inertial.mass_kg;
                 match m.closures.iter().find(|c| c.link1 == l && c.link2 == g.platform_link) {
                     Some(c) => {
@@ -60,16 +60,4 @@ impl DeltaMassModel {
         }
         DeltaMassModel { platform_kg, arms }
     }
-}
-
-/// `link` and every link below it, `link` first.
-fn subtree(m: &Mechanism, link: LinkId) -> Vec<LinkId> {
-    let mut out = vec![link];
-    let mut i = 0;
-    while i < out.len() {
-        let l = out[i];
-        out.extend(m.child_joints(l).map(|j| j.child));
-        i += 1;
-    }
-    out
 }

@@ -59,6 +59,16 @@ pub struct JointFriction {
     pub coulomb_nm: f64,
 }
 
+impl JointFriction {
+    /// Coulomb friction is smoothed as τc·tanh(ω/ω_s) so the solver never sees a jump.
+    pub const COULOMB_SMOOTHING_RAD_S: f64 = 0.01;
+
+    /// The friction torque at joint rate `omega` (opposes it).
+    pub fn torque_nm(&self, omega_rad_s: f64) -> f64 {
+        -self.viscous_nm_s_per_rad * omega_rad_s - self.coulomb_nm * (omega_rad_s / Self::COULOMB_SMOOTHING_RAD_S).tanh()
+    }
+}
+
 #[derive(Debug, Clone, PartialEq)]
 pub enum JointKind {
     Revolute { axis: Unit<Vector3<f64>>, limits: RevoluteLimits, friction: JointFriction },
@@ -110,6 +120,18 @@ impl Mechanism {
     /// Joints whose parent is `link`.
     pub fn child_joints(&self, link: LinkId) -> impl Iterator<Item = &Joint> {
         self.joints.iter().filter(move |j| j.parent == link)
+    }
+
+    /// `link` and every link below it in the tree, `link` first.
+    pub fn subtree(&self, link: LinkId) -> Vec<LinkId> {
+        let mut out = vec![link];
+        let mut i = 0;
+        while i < out.len() {
+            let l = out[i];
+            out.extend(self.child_joints(l).map(|j| j.child));
+            i += 1;
+        }
+        out
     }
 
     /// World position of a closure anchor at the zero pose.

@@ -10,9 +10,6 @@ use super::config::{Formulation, PhysicsConfig};
 use super::convert;
 use crate::model::mechanism::{JointFriction, JointId, JointKind, LinkId, Mechanism};
 
-/// Coulomb friction is smoothed as τc·tanh(ω/ω_s) so the solver never sees a jump.
-const COULOMB_SMOOTHING_RAD_S: f64 = 0.01;
-
 /// Mass added to a link at build time (payload, or inertia reflected from a motor).
 #[derive(Debug, Clone, Default)]
 pub struct PlantExtras {
@@ -105,10 +102,12 @@ impl MechanismPlant {
             let builder = if id == m.root { RigidBodyBuilder::fixed() } else { RigidBodyBuilder::dynamic() };
             let body = builder.pose(convert::pose(&link.zero_pose)).additional_mass_properties(props).can_sleep(false).build();
             let handle = world.bodies.insert(body);
-            for shape in link.collisions.iter().filter(|_| cfg.link_colliders) {
-                let (shape, local) = convert::shape(shape);
-                let collider = ColliderBuilder::new(shape).position(local).density(0.0).collision_groups(groups).build();
-                world.colliders.insert_with_parent(collider, handle, &mut world.bodies);
+            if cfg.link_colliders {
+                for shape in &link.collisions {
+                    let (shape, local) = convert::shape(shape);
+                    let collider = ColliderBuilder::new(shape).position(local).density(0.0).collision_groups(groups).build();
+                    world.colliders.insert_with_parent(collider, handle, &mut world.bodies);
+                }
             }
             bodies.push(handle);
         }
@@ -207,9 +206,7 @@ impl MechanismPlant {
         for k in 0..self.revolutes.len() {
             let omega = self.joint_velocity(k);
             let r = &self.revolutes[k];
-            let f = r.friction;
-            let friction = -f.viscous_nm_s_per_rad * omega - f.coulomb_nm * (omega / COULOMB_SMOOTHING_RAD_S).tanh();
-            let tau = self.torques[k] + friction;
+            let tau = self.torques[k] + r.friction.torque_nm(omega);
             if tau != 0.0 {
                 let axis_world = *self.world.bodies[r.parent].rotation() * r.parent_frame * r.axis;
                 let (parent, child) = (r.parent, r.child);

@@ -211,11 +211,8 @@ pub fn run(model: &DeltaModel, s: &Scenario, kind: ControllerKind, observer: &mu
         if s.control.feedforward {
             let tau_g = statics::holding_torques(kin, &model.masses, &jr.theta, s.payload_kg, Vector3::zeros()).unwrap_or([0.0; 3]);
             for i in 0..3 {
-                let f = friction[i];
-                let tau_ff = tau_g[i]
-                    + specs[i].reflected_inertia_kg_m2() * jr.acceleration[i]
-                    + f.viscous_nm_s_per_rad * jr.rate[i]
-                    + f.coulomb_nm * (jr.rate[i] / 0.01).tanh();
+                // gravity, the rotor's reflected inertia, and the joint friction to overcome
+                let tau_ff = tau_g[i] + specs[i].reflected_inertia_kg_m2() * jr.acceleration[i] - friction[i].torque_nm(jr.rate[i]);
                 voltage[i] += feedforward[i].voltage(tau_ff, jr.rate[i]);
             }
         }
