@@ -77,8 +77,7 @@ impl MechanismPlant {
             let mut mass = i.mass_kg;
             let mut com = i.com.coords * i.mass_kg;
             let mut inertia = i.inertia;
-            for (l, pm, at) in extras.payloads.iter().filter(|(l, _, _)| *l == id) {
-                let _ = l;
+            for (_, pm, at) in extras.payloads.iter().filter(|(l, _, _)| *l == id) {
                 mass += pm;
                 com += at.coords * *pm;
             }
