@@ -103,6 +103,15 @@ pub struct SolverArgs {
     /// Tree joints as impulse joints or as a multibody (closures stay impulse joints).
     #[arg(long, value_enum)]
     pub formulation: Option<crate::plant::Formulation>,
+    /// Carry links on fixed joints in their parent's body (default true).
+    #[arg(long, value_name = "BOOL")]
+    pub merge_fixed_links: Option<bool>,
+    /// rapier's stabilization iterations per substep (default 0).
+    #[arg(long)]
+    pub stabilization_iterations: Option<usize>,
+    /// Warm-start the joint impulses (default false: inert in rapier 0.36).
+    #[arg(long, value_name = "BOOL")]
+    pub warmstart: Option<bool>,
 }
 
 impl SolverArgs {
@@ -112,6 +121,9 @@ impl SolverArgs {
         p.substeps = self.substeps.unwrap_or(p.substeps);
         p.pgs_iterations = self.pgs_iterations.unwrap_or(p.pgs_iterations);
         p.formulation = self.formulation.unwrap_or(p.formulation);
+        p.merge_fixed_links = self.merge_fixed_links.unwrap_or(p.merge_fixed_links);
+        p.stabilization_iterations = self.stabilization_iterations.unwrap_or(p.stabilization_iterations);
+        p.warmstart = self.warmstart.unwrap_or(p.warmstart);
         p.validate().map_err(|(k, r)| crate::error::Error::Input(format!("--{}: {r}", k.replace('_', "-"))))?;
         Ok(p)
     }

@@ -22,7 +22,9 @@ pub struct PhysicsConfig {
     pub substeps: usize,
     /// PGS iterations inside each substep (rapier's `num_internal_pgs_iterations`).
     pub pgs_iterations: usize,
-    /// Warm-start joint impulses from the previous step.
+    /// Warm-start joint impulses from the previous step. Off by default: rapier 0.36
+    /// orthogonalises each joint's rows before its first solve, which discards the
+    /// warm impulse, so it changes no result (measured bit for bit) and only costs a pass.
     pub warmstart: bool,
     /// Joint constraint softness: natural frequency (Hz) and damping ratio.
     pub joint_natural_frequency_hz: f64,
@@ -35,6 +37,13 @@ pub struct PhysicsConfig {
     /// lamp clearance is a parry query), and the colliders' bounding-box updates cost
     /// a fifth of a step.
     pub link_colliders: bool,
+    /// Carry links on fixed joints in their parent's body (one body, no fixed joint to
+    /// solve), as the PyBullet, Isaac and MuJoCo importers do. Poses, forces, anchors
+    /// and shapes of the merged links are unchanged from outside the plant.
+    pub merge_fixed_links: bool,
+    /// rapier's `num_internal_stabilization_iterations`: the bias-free pass after each
+    /// substep's solve. Measured to change no result on this mechanism (README, "Physics").
+    pub stabilization_iterations: usize,
 }
 
 impl Default for PhysicsConfig {
@@ -43,12 +52,14 @@ impl Default for PhysicsConfig {
             dt_s: 1e-3,
             substeps: 4,
             pgs_iterations: 8,
-            warmstart: true,
+            warmstart: false,
             joint_natural_frequency_hz: 1.0e6,
             joint_damping_ratio: 1.0,
             formulation: Formulation::Impulse,
             gravity_m_s2: crate::kinematics::statics::GRAVITY_M_S2,
             link_colliders: false,
+            merge_fixed_links: true,
+            stabilization_iterations: 0,
         }
     }
 }
@@ -65,6 +76,9 @@ impl PhysicsConfig {
         }
         if self.pgs_iterations == 0 || self.pgs_iterations > 64 {
             return bad("pgs_iterations", format!("{} must be in 1..=64", self.pgs_iterations));
+        }
+        if self.stabilization_iterations > 64 {
+            return bad("stabilization_iterations", format!("{} must be in 0..=64", self.stabilization_iterations));
         }
         if !(self.joint_natural_frequency_hz > 0.0 && self.joint_natural_frequency_hz.is_finite()) {
             return bad("joint_natural_frequency_hz", "must be positive and finite".into());

@@ -8,6 +8,7 @@ use rapier3d_f64::math::{Pose, Vector};
 
 use super::config::{Formulation, PhysicsConfig};
 use super::convert;
+use super::rigid_groups;
 use crate::model::mechanism::{JointFriction, JointId, JointKind, LinkId, Mechanism};
 
 /// Mass added to a link at build time (payload, or inertia reflected from a motor).
@@ -43,13 +44,20 @@ struct ClosureState {
 
 pub struct MechanismPlant {
     pub world: PhysicsWorld,
-    /// One body per link, indexed like `Mechanism::links`.
+    /// The body that carries each link, indexed like `Mechanism::links` (links merged
+    /// over fixed joints share their host's body).
     pub bodies: Vec<RigidBodyHandle>,
+    /// Every body once.
+    hosts: Vec<RigidBodyHandle>,
+    /// Each link's frame in its body's frame.
+    in_host: Vec<Isometry3<f64>>,
+    /// Each link's own centre of mass in its body's frame (where a link force acts).
+    own_com: Vec<Vector>,
     revolutes: Vec<RevoluteState>,
     closures: Vec<ClosureState>,
     /// Joint torques queued for the next step, one per revolute joint of the tree.
     torques: Vec<f64>,
-    forces: Vec<(RigidBodyHandle, Vector)>,
+    forces: Vec<(LinkId, Vector)>,
     time_s: f64,
 }
 
@@ -61,6 +69,7 @@ impl MechanismPlant {
         world.integration_parameters.dt = cfg.dt_s;
         world.integration_parameters.num_solver_iterations = cfg.substeps;
         world.integration_parameters.num_internal_pgs_iterations = cfg.pgs_iterations;
+        world.integration_parameters.num_internal_stabilization_iterations = cfg.stabilization_iterations;
         world.integration_parameters.warmstart_joints = cfg.warmstart;
         world.integration_parameters.warmstart_coefficient = if cfg.warmstart { 1.0 } else { 0.0 };
         // no colliders take part by default, so continuous collision detection has nothing to sweep
@@ -71,53 +80,62 @@ impl MechanismPlant {
         // the mechanism's links never touch each other; other geometry may still touch them
         let groups = InteractionGroups::new(Group::GROUP_1, !Group::GROUP_1, InteractionTestMode::And);
 
-        let mut bodies = Vec::with_capacity(m.links.len());
-        for (id, link) in m.links.iter().enumerate() {
-            let i = &link.inertial;
-            let mut mass = i.mass_kg;
-            let mut com = i.com.coords * i.mass_kg;
-            let mut inertia = i.inertia;
-            for (_, pm, at) in extras.payloads.iter().filter(|(l, _, _)| *l == id) {
-                mass += pm;
-                com += at.coords * *pm;
+        // one body per host link; merged links ride on their host at a fixed pose
+        let placement = rigid_groups::placements(m, cfg.merge_fixed_links);
+        let mut bodies = vec![RigidBodyHandle::invalid(); m.links.len()];
+        let mut hosts = Vec::new();
+        for (id, link) in m.links.iter().enumerate().filter(|(id, _)| placement[*id].host == *id) {
+            let members: Vec<LinkId> = (0..m.links.len()).filter(|l| placement[*l].host == id).collect();
+            let mut parts = Vec::new();
+            for &l in &members {
+                let i = &m.links[l].inertial;
+                let own = rigid_groups::MassPart { mass_kg: i.mass_kg, com: i.com, inertia: i.inertia };
+                parts.push(if l == id { own } else { own.moved(&placement[l].in_host) });
             }
-            com /= mass;
-            // parallel-axis terms of the link and the payloads about the new COM
-            let shift = |m_: f64, r: Vector3<f64>| m_ * (r.norm_squared() * nalgebra::Matrix3::identity() - r * r.transpose());
-            inertia += shift(i.mass_kg, i.com.coords - com);
-            for (_, pm, at) in extras.payloads.iter().filter(|(l, _, _)| *l == id) {
-                inertia += shift(*pm, at.coords - com);
+            for &l in &members {
+                for (_, pm, at) in extras.payloads.iter().filter(|(pl, _, _)| *pl == l) {
+                    parts.push(rigid_groups::MassPart::point(*pm, if l == id { *at } else { placement[l].in_host * at }));
+                }
             }
+            let mut body_mass = rigid_groups::combine(&parts);
             for (j, extra) in &extras.joint_inertia {
                 let joint = &m.joints[*j];
                 if joint.child == id {
                     if let JointKind::Revolute { axis, .. } = &joint.kind {
                         // the child frame is the joint frame, so the axis is the same in both
-                        inertia += *extra * axis.into_inner() * axis.into_inner().transpose();
+                        body_mass.inertia += *extra * axis.into_inner() * axis.into_inner().transpose();
                     }
                 }
             }
-            let props = MassProperties::with_inertia_matrix(convert::vec(&com), mass, convert::mat(&inertia));
+            let props = MassProperties::with_inertia_matrix(convert::point(&body_mass.com), body_mass.mass_kg, convert::mat(&body_mass.inertia));
             let builder = if id == m.root { RigidBodyBuilder::fixed() } else { RigidBodyBuilder::dynamic() };
             let body = builder.pose(convert::pose(&link.zero_pose)).additional_mass_properties(props).can_sleep(false).build();
             let handle = world.bodies.insert(body);
             if cfg.link_colliders {
-                for shape in &link.collisions {
-                    let (shape, local) = convert::shape(shape);
-                    let collider = ColliderBuilder::new(shape).position(local).density(0.0).collision_groups(groups).build();
-                    world.colliders.insert_with_parent(collider, handle, &mut world.bodies);
+                for &l in &members {
+                    for shape in &m.links[l].collisions {
+                        let (shape, local) = convert::shape(shape);
+                        let at = convert::pose(&placement[l].in_host) * local;
+                        let collider = ColliderBuilder::new(shape).position(at).density(0.0).collision_groups(groups).build();
+                        world.colliders.insert_with_parent(collider, handle, &mut world.bodies);
+                    }
                 }
             }
-            bodies.push(handle);
+            members.iter().for_each(|&l| bodies[l] = handle);
+            hosts.push(handle);
         }
+        let in_host: Vec<Isometry3<f64>> = placement.iter().map(|p| p.in_host).collect();
 
         let mut revolutes = Vec::new();
         for (jid, joint) in m.joints.iter().enumerate() {
             let (b1, b2) = (bodies[joint.parent], bodies[joint.child]);
+            // the joint frame in the parent's body frame (its host's, when merged)
+            let origin = in_host[joint.parent] * joint.origin;
             let data: GenericJoint = match &joint.kind {
                 JointKind::Floating => continue,
+                JointKind::Fixed if b1 == b2 => continue,
                 JointKind::Fixed => FixedJointBuilder::new()
-                    .local_frame1(convert::pose(&joint.origin))
+                    .local_frame1(convert::pose(&origin))
                     .local_frame2(Pose::IDENTITY)
                     .contacts_enabled(false)
                     .softness(softness)
@@ -126,12 +144,12 @@ impl MechanismPlant {
                 JointKind::Revolute { axis, limits, friction } => {
                     // rapier's revolute joint turns about the local x of its frames
                     let align = GenericJoint::complete_ang_frame(convert::vec(&axis.into_inner()));
-                    let frame1 = convert::pose(&joint.origin) * Pose::from_rotation(align);
+                    let frame1 = convert::pose(&origin) * Pose::from_rotation(align);
                     revolutes.push(RevoluteState {
                         joint: jid,
                         parent: b1,
                         child: b2,
-                        parent_frame: convert::rot(&joint.origin.rotation),
+                        parent_frame: convert::rot(&origin.rotation),
                         axis: convert::vec(&axis.into_inner()),
                         friction: *friction,
                         last_wrapped: 0.0,
@@ -161,8 +179,8 @@ impl MechanismPlant {
         let mut closures = Vec::new();
         for c in &m.closures {
             let (b1, b2) = (bodies[c.link1], bodies[c.link2]);
-            let a1 = convert::vec(&c.anchor1.translation.vector);
-            let a2 = convert::vec(&c.anchor2.translation.vector);
+            let a1 = convert::vec(&(in_host[c.link1] * c.anchor1).translation.vector);
+            let a2 = convert::vec(&(in_host[c.link2] * c.anchor2).translation.vector);
             let joint = SphericalJointBuilder::new()
                 .local_anchor1(a1)
                 .local_anchor2(a2)
@@ -173,7 +191,8 @@ impl MechanismPlant {
             closures.push(ClosureState { body1: b1, anchor1: a1, body2: b2, anchor2: a2 });
         }
         let n = revolutes.len();
-        MechanismPlant { world, bodies, revolutes, closures, torques: vec![0.0; n], forces: Vec::new(), time_s: 0.0 }
+        let own_com = m.links.iter().zip(&in_host).map(|(l, p)| convert::point(&(p * l.inertial.com))).collect();
+        MechanismPlant { world, bodies, hosts, in_host, own_com, revolutes, closures, torques: vec![0.0; n], forces: Vec::new(), time_s: 0.0 }
     }
 
     pub fn time_s(&self) -> f64 {
@@ -194,9 +213,10 @@ impl MechanismPlant {
         self.torques[revolute_index] = torque_nm;
     }
 
-    /// Queue a world-frame force through a link's COM for the next step.
+    /// Queue a world-frame force through a link's own COM for the next step (on a
+    /// merged link it also turns its host body).
     pub fn add_link_force(&mut self, link: LinkId, force_n: Vector3<f64>) {
-        self.forces.push((self.bodies[link], convert::vec(&force_n)));
+        self.forces.push((link, convert::vec(&force_n)));
     }
 
     /// Advances one physics step. Torques act on the child with the reaction on the
@@ -213,11 +233,13 @@ impl MechanismPlant {
                 self.world.bodies[parent].add_torque(-axis_world * tau, true);
             }
         }
-        for (body, force) in self.forces.drain(..) {
-            self.world.bodies[body].add_force(force, true);
+        for (link, force) in self.forces.drain(..) {
+            let body = &mut self.world.bodies[self.bodies[link]];
+            let at = body.position().transform_point(self.own_com[link]);
+            body.add_force_at_point(force, at, true);
         }
         self.world.step();
-        for b in &self.bodies {
+        for b in &self.hosts {
             let body = &mut self.world.bodies[*b];
             body.reset_forces(false);
             body.reset_torques(false);
@@ -273,7 +295,12 @@ impl MechanismPlant {
     }
 
     pub fn link_pose(&self, link: LinkId) -> Isometry3<f64> {
-        convert::to_na_pose(self.world.bodies[self.bodies[link]].position())
+        convert::to_na_pose(self.world.bodies[self.bodies[link]].position()) * self.in_host[link]
+    }
+
+    /// Number of rigid bodies in the world (links merged over fixed joints count once).
+    pub fn body_count(&self) -> usize {
+        self.hosts.len()
     }
 
     /// World positions of both anchors of every loop closure.
@@ -296,7 +323,7 @@ impl MechanismPlant {
 
     /// True when every body pose and velocity is finite.
     pub fn is_finite(&self) -> bool {
-        self.bodies.iter().all(|b| {
+        self.hosts.iter().all(|b| {
             let body = &self.world.bodies[*b];
             body.position().is_finite() && body.linvel().is_finite() && body.angvel().is_finite()
         })

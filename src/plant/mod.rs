@@ -3,6 +3,7 @@
 pub mod config;
 pub mod convert;
 pub mod mechanism_plant;
+pub mod rigid_groups;
 pub mod sensors;
 
 pub use config::{Formulation, PhysicsConfig};
