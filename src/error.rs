@@ -25,12 +25,16 @@ pub enum Error {
 
     #[error("run failed: {0}")]
     Runtime(String),
+
+    #[error("stopped: {what}")]
+    Interrupted { signal: crate::sim::interrupt::Signal, what: String },
 }
 
 impl Error {
-    /// 2 for bad input, 1 for failures at run time.
+    /// 2 for bad input, 1 for failures at run time, 130/143 when the user stopped it.
     pub fn exit_code(&self) -> i32 {
         match self {
+            Error::Interrupted { signal, .. } => signal.exit_code(),
             Error::Runtime(_) | Error::Write { .. } => 1,
             _ => 2,
         }

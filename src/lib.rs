@@ -13,6 +13,7 @@ pub mod actuator;
 pub mod control;
 pub mod scenario;
 pub mod sim;
+pub mod study;
 pub mod telemetry;
 
 pub use error::{Error, Result};

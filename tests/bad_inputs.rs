@@ -31,6 +31,18 @@ const CASES: &[(&str, &[&str])] = &[
     ("model_dangling_closure.toml", &["dangling_closure.urdf", "<loop_joint name=\"wrist_ball_1a\">", "unknown link `platfrom`"]),
     ("model_far_closure.toml", &["far_closure.urdf", "<loop_joint name=\"wrist_ball_1a\">", "mm apart at the zero pose"]),
     ("model_negative_inertia.toml", &["negative_inertia.urdf", "<link name=\"platform\"> <inertial>", "not positive definite"]),
+    // each bad trajectory value at its own key, line and column
+    ("trajectory_short_target.toml", &["trajectory_short_target.toml", "line 43, column 13", "key `trajectory.target_mm`", "expected an array of length 3"]),
+    ("trajectory_minimal_short_target.toml", &["trajectory_minimal_short_target.toml", "line 12, column 13", "key `trajectory.target_mm`", "length 3"]),
+    ("trajectory_at_s_string.toml", &["trajectory_at_s_string.toml", "line 44, column 8", "key `trajectory.at_s`", "invalid type"]),
+    ("trajectory_unknown_field.toml", &["trajectory_unknown_field.toml", "line 45, column 1", "key `trajectory.foo`", "unknown field `foo`"]),
+    ("trajectory_unknown_kind.toml", &["trajectory_unknown_kind.toml", "line 42, column 8", "key `trajectory.kind`", "unknown variant `stepp`"]),
+    ("trajectory_sine_short_amplitude.toml", &["trajectory_sine_short_amplitude.toml", "line 43, column 16", "key `trajectory.amplitude_mm`", "length 3"]),
+    ("trajectory_waypoints_short_point.toml", &["trajectory_waypoints_short_point.toml", "line 43", "key `trajectory.points_mm`", "length 3"]),
+    ("trajectory_cleaning_pass_string_radius.toml", &["trajectory_cleaning_pass_string_radius.toml", "line 36, column 13", "key `trajectory.radius_mm`", "invalid type"]),
+    // range checks point at the value too
+    ("duration_negative_located.toml", &["duration_negative_located.toml", "line 6, column 14", "key `duration_s`", "must be > 0"]),
+    ("compare_twice.toml", &["compare_twice.toml", "line 8, column 11", "key `compare`", "`pid` is listed twice"]),
 ];
 
 #[test]

@@ -4,7 +4,7 @@
 //! step agree with and without the merge within the solver's error; the joint warm
 //! start, off by default, changes no result.
 
-use delta_twin::cli::run::execute_scenario;
+use delta_twin::cli::run::{execute_scenario, RunOptions};
 use delta_twin::model::urdf_loader::parse_mechanism;
 use delta_twin::model::DeltaModel;
 use delta_twin::plant::rigid_groups::{combine, placements, MassPart};
@@ -138,7 +138,7 @@ fn the_paper_step_agrees_with_and_without_the_merge() {
     let run = |merge| {
         let mut s = Scenario::load(&path).unwrap();
         s.physics = physics(merge);
-        execute_scenario(s, false, None).unwrap().report
+        execute_scenario(s, &RunOptions::default()).unwrap().report
     };
     let (on, off) = (run(true), run(false));
     for (a, b) in on.results.iter().zip(&off.results) {
@@ -154,15 +154,16 @@ fn the_paper_step_agrees_with_and_without_the_merge() {
 }
 
 /// The joint warm start is off by default because rapier 0.36 discards it: with it on,
-/// every metric is the same to the bit and the physics platform moves by round-off only.
+/// every encoder figure is the same to the bit and the physics platform moves by round-off only.
 #[test]
 fn the_joint_warm_start_changes_no_result() {
     let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/paper_disturbance.toml");
     let run = |warmstart| {
         let mut s = Scenario::load(&path).unwrap();
         s.physics.warmstart = warmstart;
-        let r = execute_scenario(s, false, None).unwrap();
-        (serde_json::to_string(&r.report.results.iter().map(|c| &c.metrics).collect::<Vec<_>>()).unwrap(), r.frames)
+        let r = execute_scenario(s, &RunOptions { keep_frames: true, ..Default::default() }).unwrap();
+        // the figures on the encoders (the physics ones differ by round-off, checked below)
+        (serde_json::to_string(&r.report.results.iter().map(|c| (&c.metrics.axes, &c.metrics.joints)).collect::<Vec<_>>()).unwrap(), r.frames)
     };
     let (on, off) = (run(true), run(false));
     assert_eq!(on.0, off.0);

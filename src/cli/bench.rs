@@ -6,7 +6,7 @@
 use serde::Serialize;
 
 use super::{print_json, SolverArgs};
-use super::run::{default_scenario, execute_scenario};
+use super::run::{default_scenario, execute_scenario, RunOptions};
 use crate::error::{Error, Result};
 use crate::scenario::{ControllerKind, Scenario};
 use crate::telemetry::rerun_sink::RerunTarget;
@@ -60,12 +60,12 @@ struct Timing {
 
 /// One run of `scenario` (already set to fuzzy PID and the bench's physics).
 fn once(scenario: &Scenario, target: Option<&RerunTarget>) -> Result<Timing> {
-    let runs = execute_scenario(scenario.clone(), false, target)?;
+    let runs = execute_scenario(scenario.clone(), &RunOptions { rerun: target.cloned(), ..Default::default() })?;
     // a run the watchdog stopped has no speed worth reporting
     runs.report.check_complete()?;
     let r = &runs.report.results[0];
     Ok(Timing {
-        sim_s: runs.frames[0].1.last().map_or(0.0, |f| f.t),
+        sim_s: r.simulated_s,
         wall_s: r.wall_s,
         physics_wall_s: r.physics_wall_s,
         steps: r.physics_steps,
@@ -140,6 +140,27 @@ pub fn run(repeats: usize, json: bool, solver: &SolverArgs) -> Result<()> {
         println!("    steps_per_second      {:>10.0}", b.steps_per_second);
         println!("    real_time_factor      {:>10.2}   (speed-up {:.3}x)", b.real_time_factor, b.speedup);
         println!("    max_closure_error_mm  {:>10.5}", b.max_closure_error_mm);
+    }
+    Ok(())
+}
+
+/// `bench --memory`: peak RSS of a long run, without outputs and with CSV.
+pub fn run_memory(duration_s: f64, json: bool) -> Result<()> {
+    if !(duration_s > 0.0 && duration_s <= 3600.0) {
+        return Err(Error::Input(format!("--memory-duration-s {duration_s}: must be in (0, 3600]")));
+    }
+    let runs = super::bench_memory::measure(duration_s)?;
+    if let Some(r) = runs.iter().find(|r| r.exit_code != 0) {
+        return Err(Error::Runtime(format!("the {} run exited with {}", r.setting, r.exit_code)));
+    }
+    if json {
+        print_json(&serde_json::json!({ "memory": runs, "targets": { "no_outputs_peak_rss_mb_max": 150.0, "csv_peak_rss_mb_max": 200.0 } }));
+    } else {
+        println!("bench --memory: spiral cleaning pass, {duration_s} s simulated, pid and fuzzy_pid");
+        for r in &runs {
+            println!("  {:<12} peak RSS {:>8.1} MB   ({:.0} s wall)", r.setting, r.peak_rss_mb, r.wall_s);
+        }
+        println!("  targets: <= 150 MB without outputs, <= 200 MB with CSV (3600 s)");
     }
     Ok(())
 }

@@ -2,11 +2,13 @@
 //! library modules; each command here only wires inputs to them and prints.
 
 pub mod bench;
+pub mod bench_memory;
 pub mod fuzzy;
 pub mod kin;
 pub mod report;
 pub mod run;
 pub mod summary;
+pub mod sweep;
 pub mod validate;
 
 use clap::{Parser, Subcommand};
@@ -56,16 +58,25 @@ pub enum Command {
         #[arg(long)]
         json: bool,
     },
-    /// Speed of the twin: the paper step with fuzzy PID, rerun off and on.
+    /// Speed of the twin: the paper step with fuzzy PID, rerun off and on, beside the
+    /// baseline plant; or, with --memory, the peak memory of a long run.
     Bench {
         /// Runs of each; the fastest counts.
         #[arg(long, default_value_t = 3)]
         repeats: usize,
+        /// Measure the peak RSS of a long cleaning run (no outputs, then CSV) instead.
+        #[arg(long)]
+        memory: bool,
+        /// Simulated seconds of the --memory run.
+        #[arg(long, default_value_t = 3600.0)]
+        memory_duration_s: f64,
         #[arg(long)]
         json: bool,
         #[command(flatten)]
         solver: SolverArgs,
     },
+    /// Monte Carlo robustness study: draw plants from `[uncertainty]`, judge by `[goals]`.
+    Sweep(sweep::SweepArgs),
     /// The fuzzy rule base: evaluate it or draw its control surfaces.
     Fuzzy {
         #[command(subcommand)]
@@ -167,8 +178,10 @@ pub fn run(cli: Cli) -> Result<()> {
             run::run(scenario, json, csv, target)
         }
         Some(Command::Report { out, json }) => report::run(out, json),
-        Some(Command::Bench { repeats, json, solver }) => bench::run(repeats, json, &solver),
+        Some(Command::Bench { memory: true, memory_duration_s, json, .. }) => bench::run_memory(memory_duration_s, json),
+        Some(Command::Bench { repeats, json, solver, .. }) => bench::run(repeats, json, &solver),
         Some(Command::Kin { op }) => kin::run(op),
+        Some(Command::Sweep(args)) => sweep::run(args),
         Some(Command::Fuzzy { op }) => fuzzy::run(op),
         Some(Command::Model { common }) => summary::run(&common),
         Some(Command::Validate { common, points, solver }) => validate::run(&common, points, &solver),

@@ -5,7 +5,7 @@ use std::fmt::Write as _;
 use std::path::PathBuf;
 
 use super::print_json;
-use super::run::{default_scenario, execute_scenario, Runs};
+use super::run::{default_scenario, execute_scenario, RunOptions, Runs};
 use crate::error::{Error, Result};
 use crate::metrics::AxisMetrics;
 use crate::scenario::{ControllerKind, Scenario};
@@ -57,18 +57,26 @@ fn fmt(v: Option<f64>, digits: usize) -> String {
 pub fn run(out: Option<PathBuf>, json: bool) -> Result<()> {
     let dir = out.unwrap_or_else(|| PathBuf::from("out/report"));
     std::fs::create_dir_all(&dir).map_err(|e| Error::Write { file: dir.clone(), reason: e.to_string() })?;
-    let step = execute_scenario(load("paper_step.toml")?, false, None)?;
+    // the figures need every frame; the paper's experiments are 3-10 s long
+    let keep = RunOptions { keep_frames: true, ..Default::default() };
     // the paper's literal ±0.01 outputs on the same plant and K0, as a finding
     let mut literal = load("paper_step.toml")?;
     literal.controller.fuzzy.output_scale = [1.0; 3];
     literal.compare = vec![ControllerKind::FuzzyPid];
-    let literal = execute_scenario(literal, false, None)?;
-    let dist = execute_scenario(load("paper_disturbance.toml")?, false, None)?;
-    let sine = execute_scenario(load("paper_sine.toml")?, false, None)?;
-    // figures of a run the watchdog stopped would misstate the experiment
-    for runs in [&step, &literal, &dist, &sine] {
-        runs.report.check_complete()?;
+    let experiments = [("step", load("paper_step.toml")?), ("step_literal", literal), ("disturbance", load("paper_disturbance.toml")?), ("sine", load("paper_sine.toml")?)];
+    let mut done: Vec<(&str, Runs)> = Vec::new();
+    for (name, scenario) in experiments {
+        let runs = execute_scenario(scenario, &keep)?;
+        match runs.report.check_complete() {
+            Ok(()) => done.push((name, runs)),
+            // an interrupt keeps what is finished, labelled as partial
+            Err(e @ Error::Interrupted { .. }) => return write_partial(&dir, &done, name, json).and(Err(e)),
+            // figures of a run the watchdog stopped would misstate the experiment
+            Err(e) => return Err(e),
+        }
     }
+    let mut done = done.into_iter().map(|(_, r)| r);
+    let (step, literal, dist, sine) = (done.next().unwrap(), done.next().unwrap(), done.next().unwrap(), done.next().unwrap());
 
     let step_sets = [("pid", frames(&step, "pid"), PID), ("fuzzy_pid (tuned)", frames(&step, "fuzzy_pid"), FUZZY), ("fuzzy_pid (paper's ±0.01)", frames(&literal, "fuzzy_pid"), LITERAL)];
     let panels: Vec<Panel> = (0..3).map(|a| Panel { title: format!("{} position (FK of encoders)", AXES[a]), y_label: format!("{} (mm)", AXES[a]), series: series(&step_sets, a, position, true) }).collect();
@@ -147,3 +155,20 @@ and scales ΔKi to reach 1500 V/(rad s) near zero error (`output_scale` in the s
     s
 }
 
+
+/// After an interrupt: `report.md` holds the finished experiments' results, marked partial.
+fn write_partial(dir: &std::path::Path, done: &[(&str, Runs)], stopped: &str, json: bool) -> Result<()> {
+    let mut md = format!("# delta-twin report (PARTIAL: interrupted by the user during `{stopped}`)\n\nFinished experiments only; no figures.\n");
+    for (name, runs) in done {
+        let _ = writeln!(md, "\n## {name}\n\n```json\n{}\n```", serde_json::to_string_pretty(&runs.report).unwrap_or_default());
+    }
+    let md_path = dir.join("report.md");
+    write_bytes(&md_path, md.as_bytes())?;
+    if json {
+        let finished: serde_json::Map<String, serde_json::Value> = done.iter().map(|(n, r)| (n.to_string(), serde_json::to_value(&r.report).unwrap_or_default())).collect();
+        print_json(&serde_json::json!({ "partial": true, "interrupted_during": stopped, "report": md_path, "finished": finished }));
+    } else {
+        println!("interrupted during {stopped}: wrote the partial {}", md_path.display());
+    }
+    Ok(())
+}

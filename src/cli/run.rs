@@ -8,12 +8,13 @@ use std::path::{Path, PathBuf};
 
 use super::print_json;
 use crate::error::{Error, Result};
-use crate::metrics::{self, RunMetrics};
+use crate::metrics::{self, MetricsRecorder, RunMetrics};
 use crate::model::DeltaModel;
 use crate::plant::MechanismPlant;
 use crate::scenario::config::same_file;
 use crate::scenario::{ControllerKind, Scenario};
-use crate::sim::{self, closed_loop, Fanout, Frame, Observer};
+use crate::sim::{self, closed_loop, interrupt, Fanout, Frame, Observer};
+use crate::telemetry::csv::CsvRows;
 use crate::telemetry::rerun_sink::{self, RerunObserver, RerunTarget};
 
 /// The scenario `cargo run --release` runs.
@@ -28,6 +29,9 @@ pub struct ControllerResult {
     pub physics_steps: u64,
     pub wall_s: f64,
     pub physics_wall_s: f64,
+    /// The time of the last control sample (s): the duration, or less when stopped early.
+    #[serde(skip)]
+    pub simulated_s: f64,
 }
 
 #[derive(Debug, Serialize)]
@@ -42,53 +46,74 @@ pub struct RunReport {
 }
 
 impl RunReport {
-    /// Err (a run-time failure) when a controller's run stopped early, with its diagnosis.
+    /// Err when a controller's run stopped early, with its diagnosis: an interrupt
+    /// when the user asked for the stop, a run-time failure otherwise.
     pub fn check_complete(&self) -> Result<()> {
         match self.results.iter().find(|r| r.aborted.is_some()) {
-            Some(r) => Err(Error::Runtime(format!("{}: {}", r.controller, r.aborted.as_deref().unwrap_or_default()))),
+            Some(r) => {
+                let what = format!("{}: {}", r.controller, r.aborted.as_deref().unwrap_or_default());
+                Err(match interrupt::requested() {
+                    Some(signal) => Error::Interrupted { signal, what },
+                    None => Error::Runtime(what),
+                })
+            }
             None => Ok(()),
         }
     }
 }
 
-/// Records every frame and ticks a progress bar.
-struct Recorder {
-    frames: Vec<Frame>,
-    bar: Option<ProgressBar>,
+/// Ticks a progress bar with the simulated time.
+struct Progress {
+    bar: ProgressBar,
+    count: usize,
 }
 
-impl Observer for Recorder {
+impl Observer for Progress {
     fn observe(&mut self, _: &DeltaModel, _: &MechanismPlant, frame: &Frame) {
-        self.frames.push(*frame);
-        if let Some(b) = &self.bar {
-            if self.frames.len() % 50 == 0 {
-                b.set_position((frame.t * 1000.0) as u64);
-            }
+        self.count += 1;
+        if self.count % 50 == 0 {
+            self.bar.set_position((frame.t * 1000.0) as u64);
         }
     }
+}
+
+/// What a run keeps and writes besides its metrics.
+#[derive(Debug, Clone, Default)]
+pub struct RunOptions {
+    pub progress: bool,
+    /// Overrides the scenario's `outputs.rerun`.
+    pub rerun: Option<RerunTarget>,
+    /// The CSV to write (the caller resolves it against `outputs.csv`).
+    pub csv: Option<PathBuf>,
+    /// Keep every frame in memory (for figures); off, memory stays flat.
+    pub keep_frames: bool,
 }
 
 pub struct Runs {
     pub scenario: Scenario,
     pub model: DeltaModel,
     pub report: RunReport,
+    /// Per controller; empty unless `RunOptions::keep_frames`.
     pub frames: Vec<(&'static str, Vec<Frame>)>,
 }
 
-/// Loads, checks and runs a scenario; the frames are kept for outputs.
+/// Loads, checks and runs a scenario, keeping the frames.
 pub fn execute(path: &Path, progress: bool) -> Result<Runs> {
-    execute_scenario(Scenario::load(path)?, progress, None)
+    execute_scenario(Scenario::load(path)?, &RunOptions { progress, keep_frames: true, ..Default::default() })
 }
 
-/// Runs an already loaded (and possibly edited) scenario.
-pub fn execute_scenario(mut scenario: Scenario, progress: bool, rerun_target: Option<&RerunTarget>) -> Result<Runs> {
+/// Runs an already loaded (and possibly edited) scenario. A run stopped early (the
+/// watchdog, the lamp, the user) still finishes its outputs and reports; the caller
+/// decides with `RunReport::check_complete`.
+pub fn execute_scenario(mut scenario: Scenario, options: &RunOptions) -> Result<Runs> {
     scenario.validate()?;
     let path = scenario.source.clone();
     let path = path.as_path();
     let model = DeltaModel::load(&scenario.model_path())?;
     scenario.trajectory.set_tool_offset(model.geometry.tool_offset(&model.mechanism));
     closed_loop::check_reachability(&model, &scenario)?;
-    let target = rerun_target.cloned().or_else(|| scenario.outputs.rerun.clone().map(RerunTarget::Save));
+    closed_loop::check_plant(&model, &scenario)?;
+    let target = options.rerun.clone().or_else(|| scenario.outputs.rerun.clone().map(RerunTarget::Save));
     let names: Vec<&str> = scenario.compare.iter().map(|k| k.name()).collect();
     let recording = match &target {
         Some(t) => Some(rerun_sink::open(t, &scenario.display_name(), &names)?),
@@ -97,34 +122,41 @@ pub fn execute_scenario(mut scenario: Scenario, progress: bool, rerun_target: Op
     if let (Some(rec), Some(lamp)) = (&recording, &scenario.lamp) {
         rerun_sink::log_lamp(rec, &model, lamp)?;
     }
+    let csv_every = ((1.0 / scenario.outputs.csv_rate_hz) / scenario.control_dt()).round().max(1.0) as usize;
     // the controllers' runs are independent: one thread each (the machine has 2 cores)
-    let bars = progress.then(MultiProgress::new);
+    let bars = options.progress.then(MultiProgress::new);
     let started = std::time::Instant::now();
-    let outcomes: Vec<Result<(ControllerResult, Vec<Frame>)>> = std::thread::scope(|threads| {
+    let outcomes: Vec<Result<ControllerRun>> = std::thread::scope(|threads| {
         let running: Vec<_> = scenario
             .compare
             .iter()
             .map(|&kind| {
                 let bar = bars.as_ref().map(|m| m.add(progress_bar(kind.name(), scenario.duration_s)));
-                let (model, scenario, recording) = (&model, &scenario, recording.as_ref());
-                threads.spawn(move || run_controller(model, scenario, kind, bar, recording))
+                let csv = options.csv.as_ref().map(|_| CsvRows::new(kind.name(), csv_every)).transpose();
+                let (model, scenario, recording, keep) = (&model, &scenario, recording.as_ref(), options.keep_frames);
+                threads.spawn(move || run_controller(model, scenario, kind, bar, recording, csv?, keep))
             })
             .collect();
         running.into_iter().map(|t| t.join().unwrap_or_else(|_| Err(Error::Runtime("a controller's run panicked".into())))).collect()
     });
     let mut results = Vec::new();
     let mut frames_out = Vec::new();
+    let mut csv_parts = Vec::new();
     let elapsed_s = started.elapsed().as_secs_f64();
     let (mut sim_s, mut closure) = (0.0, 0.0f64);
     for outcome in outcomes {
-        let (result, frames) = outcome?;
-        sim_s += frames.last().map_or(0.0, |f| f.t);
-        closure = closure.max(result.metrics.max_closure_error_mm);
-        frames_out.push((result.controller, frames));
-        results.push(result);
+        let run = outcome?;
+        sim_s += run.result.simulated_s;
+        closure = closure.max(run.result.metrics.max_closure_error_mm);
+        frames_out.push((run.result.controller, run.frames));
+        csv_parts.extend(run.csv);
+        results.push(run.result);
     }
     if let (Some(rec), Some(t)) = (recording, &target) {
         rerun_sink::finish(rec, t)?;
+    }
+    if let Some(c) = &options.csv {
+        crate::telemetry::csv::assemble(c, csv_parts)?;
     }
     let report = RunReport {
         scenario: scenario.display_name(),
@@ -144,18 +176,40 @@ fn progress_bar(name: &str, duration_s: f64) -> ProgressBar {
     b
 }
 
-/// One controller's closed-loop run, recorded (and streamed to rerun when asked), with its metrics.
+/// One controller's run: its result, the frames if kept, its CSV rows if asked for.
+struct ControllerRun {
+    result: ControllerResult,
+    frames: Vec<Frame>,
+    csv: Option<CsvRows>,
+}
+
+/// One controller's closed-loop run, with metrics streamed as it goes, and the CSV,
+/// the kept frames and the rerun stream fed from the same samples.
 fn run_controller(
     model: &DeltaModel,
     scenario: &Scenario,
     kind: ControllerKind,
     bar: Option<ProgressBar>,
     recording: Option<&rerun::RecordingStream>,
-) -> Result<(ControllerResult, Vec<Frame>)> {
-    let mut rec = Recorder { frames: Vec::new(), bar };
+    mut csv: Option<CsvRows>,
+    keep_frames: bool,
+) -> Result<ControllerRun> {
+    let mut metrics = MetricsRecorder::new(scenario);
+    let mut frames: Vec<Frame> = Vec::new();
+    let mut progress = bar.map(|bar| Progress { bar, count: 0 });
     let mut live = recording.map(|r| RerunObserver::new(r, kind.name(), scenario.control.rate_hz, scenario.outputs.rerun_rate_hz));
+    let mut last_t = LastTime(0.0);
     let outcome = {
-        let mut observers: Vec<&mut dyn Observer> = vec![&mut rec];
+        let mut observers: Vec<&mut dyn Observer> = vec![&mut metrics, &mut last_t];
+        if keep_frames {
+            observers.push(&mut frames);
+        }
+        if let Some(c) = csv.as_mut() {
+            observers.push(c);
+        }
+        if let Some(p) = progress.as_mut() {
+            observers.push(p);
+        }
         if let Some(l) = live.as_mut() {
             observers.push(l);
         }
@@ -167,19 +221,28 @@ fn run_controller(
             return Err(Error::Runtime(format!("rerun logging failed: {e}")));
         }
     }
-    if let Some(b) = &rec.bar {
-        b.finish_and_clear();
+    if let Some(p) = &progress {
+        p.bar.finish_and_clear();
     }
-    let m = metrics::compute(scenario, &rec.frames);
     let result = ControllerResult {
         controller: kind.name(),
-        metrics: m,
+        metrics: metrics.finish(),
         aborted: outcome.aborted,
         physics_steps: outcome.physics_steps,
         wall_s: outcome.wall_s,
         physics_wall_s: outcome.physics_wall_s,
+        simulated_s: last_t.0,
     };
-    Ok((result, rec.frames))
+    Ok(ControllerRun { result, frames, csv })
+}
+
+/// The time of the latest sample.
+struct LastTime(f64);
+
+impl Observer for LastTime {
+    fn observe(&mut self, _: &DeltaModel, _: &MechanismPlant, frame: &Frame) {
+        self.0 = frame.t;
+    }
 }
 
 pub fn run(scenario: Option<PathBuf>, json: bool, csv: Option<PathBuf>, rerun_target: Option<RerunTarget>) -> Result<()> {
@@ -191,14 +254,11 @@ pub fn run(scenario: Option<PathBuf>, json: bool, csv: Option<PathBuf>, rerun_ta
         }
     }
     let progress = !json && std::io::stderr().is_terminal();
-    let runs = execute_scenario(Scenario::load(&path)?, progress, rerun_target.as_ref())?;
-    if let Some(c) = csv.as_ref().or(runs.scenario.outputs.csv.as_ref()) {
-        let every = ((1.0 / runs.scenario.outputs.csv_rate_hz) / runs.scenario.control_dt()).round().max(1.0) as usize;
-        let series: Vec<(&str, &[Frame])> = runs.frames.iter().map(|(n, f)| (*n, f.as_slice())).collect();
-        crate::telemetry::csv::write(c, &series, every)?;
-        if !json {
-            println!("wrote {}", c.display());
-        }
+    let scenario = Scenario::load(&path)?;
+    let csv = csv.or_else(|| scenario.outputs.csv.clone());
+    let runs = execute_scenario(scenario, &RunOptions { progress, rerun: rerun_target.clone(), csv: csv.clone(), keep_frames: false })?;
+    if let (Some(c), false) = (&csv, json) {
+        println!("wrote {}", c.display());
     }
     if json {
         print_json(&runs.report);

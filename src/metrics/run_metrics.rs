@@ -1,11 +1,13 @@
 //! Metrics of one run, per axis (x, y, z, from FK of the encoder angles) and per
-//! joint, computed from the recorded frames. Lengths in mm.
+//! joint, streamed from the frames as they arrive. Lengths in mm.
 
 use serde::Serialize;
 
 use super::signal;
 use crate::scenario::{disturbance, Scenario};
-use crate::sim::Frame;
+use crate::model::DeltaModel;
+use crate::plant::MechanismPlant;
+use crate::sim::{Frame, Observer};
 
 #[derive(Debug, Clone, Serialize, Default)]
 pub struct AxisMetrics {
@@ -39,7 +41,10 @@ pub struct JointMetrics {
 
 #[derive(Debug, Clone, Serialize)]
 pub struct RunMetrics {
+    /// On FK of the encoder angles: what the controller sees.
     pub axes: std::collections::BTreeMap<String, AxisMetrics>,
+    /// The same figures on the physics platform body: the truth, which studies judge.
+    pub physics_axes: std::collections::BTreeMap<String, AxisMetrics>,
     pub joints: Vec<JointMetrics>,
     pub max_closure_error_mm: f64,
     pub min_clearance_mm: Option<f64>,
@@ -50,69 +55,169 @@ pub const SETTLING_BAND: f64 = 0.02;
 /// Steady-state error window (s).
 pub const SSE_WINDOW_S: f64 = 0.5;
 
-pub fn compute(s: &Scenario, frames: &[Frame]) -> RunMetrics {
-    let t: Vec<f64> = frames.iter().map(|f| f.t).collect();
-    let dt = if t.len() > 1 { t[1] - t[0] } else { 0.0 };
-    let onset = disturbance::first_onset(&s.disturbances);
-    let step = s.trajectory.step_target();
-    let tracking_start = s.outputs.tracking_window_s;
-    let mut axes = std::collections::BTreeMap::new();
-    for (a, name) in ["x", "y", "z"].iter().enumerate() {
-        let y: Vec<f64> = frames.iter().map(|f| f.fk_position[a] * 1e3).collect();
-        let e: Vec<f64> = frames.iter().map(|f| (f.reference[a] - f.fk_position[a]) * 1e3).collect();
-        let e_phys: Vec<f64> = frames.iter().map(|f| (f.reference[a] - f.physics_position[a]) * 1e3).collect();
-        let mut m = AxisMetrics::default();
-        let (iae, ise, itae) = signal::integral_errors(&t, &e, 0.0);
-        (m.iae, m.ise, m.itae) = (iae, ise, itae);
-        // step metrics stop at the first disturbance, so they describe the step alone
-        let end = onset.map_or(t.len(), |d| t.iter().position(|ti| *ti >= d).unwrap_or(t.len()));
-        if let Some((t0, target)) = step {
-            let yf = target[a] * 1e3;
-            let (ts, ys) = (&t[..end], &y[..end]);
-            if yf.abs() > 1e-9 {
-                m.rise_time_s = signal::rise_time(ts, ys, t0, 0.0, yf);
-                m.settling_time_s = signal::settling_time(ts, ys, t0, 0.0, yf, SETTLING_BAND);
-                if let Some((pct, abs)) = signal::overshoot(ts, ys, t0, 0.0, yf) {
-                    m.overshoot_pct = Some(pct);
-                    m.overshoot_mm = Some(abs);
+/// One axis's accumulators. Step metrics stop at the first disturbance, so they
+/// describe the step alone; the tracking metrics apply when there is no step.
+#[derive(Debug, Clone)]
+struct AxisAccumulator {
+    integrals: signal::IntegralErrors,
+    step: Option<(signal::RiseTime, signal::SettlingTime, signal::Overshoot)>,
+    steady_state: Option<signal::SteadyStateError>,
+    tracking: Option<(signal::TrackingErrors, signal::TrackingErrors)>,
+    recovery: Option<signal::Recovery>,
+}
+
+impl AxisAccumulator {
+    /// One sample: the reference, the measured position the metrics describe, and the
+    /// physics position (for `physics_rms_error_mm`), all in m.
+    fn push(&mut self, t: f64, reference: f64, measured: f64, physics: f64, before_onset: bool) {
+        let y = measured * 1e3;
+        let e = (reference - measured) * 1e3;
+        self.integrals.push(t, e);
+        if before_onset {
+            if let Some((rise, settling, overshoot)) = &mut self.step {
+                rise.push(t, y);
+                settling.push(t, y);
+                overshoot.push(t, y);
+            }
+            if let Some(sse) = &mut self.steady_state {
+                sse.push(t, e);
+            }
+        }
+        if let Some((fk, truth)) = &mut self.tracking {
+            fk.push(t, e);
+            truth.push(t, (reference - physics) * 1e3);
+        }
+        if let Some(r) = &mut self.recovery {
+            r.push(t, e);
+        }
+    }
+
+    fn finish(&self) -> AxisMetrics {
+        let mut out = AxisMetrics::default();
+        (out.iae, out.ise, out.itae) = self.integrals.finish();
+        if let Some((rise, settling, overshoot)) = &self.step {
+            out.rise_time_s = rise.finish();
+            out.settling_time_s = settling.finish();
+            if let Some((pct, abs)) = overshoot.finish() {
+                out.overshoot_pct = Some(pct);
+                out.overshoot_mm = Some(abs);
+            }
+        }
+        out.steady_state_error_mm = self.steady_state.as_ref().and_then(|s| s.finish());
+        if let Some((fk, physics)) = &self.tracking {
+            if let Some((rms, max)) = fk.finish() {
+                out.rms_error_mm = Some(rms);
+                out.max_error_mm = Some(max);
+            }
+            out.physics_rms_error_mm = physics.finish().map(|v| v.0);
+        }
+        if let Some((time, peak)) = self.recovery.as_ref().and_then(|r| r.finish()) {
+            out.recovery_time_s = time;
+            out.peak_deviation_mm = Some(peak);
+        }
+        out
+    }
+}
+
+#[derive(Debug, Clone)]
+struct JointAccumulator {
+    error: signal::TrackingErrors,
+    peak_current_a: f64,
+    peak_torque_nm: f64,
+    saturated_samples: usize,
+}
+
+/// The run's metrics, computed frame by frame as the run goes (an `Observer`), so
+/// memory does not grow with the simulated time.
+#[derive(Debug, Clone)]
+pub struct MetricsRecorder {
+    onset: Option<f64>,
+    axes: Vec<AxisAccumulator>,
+    physics_axes: Vec<AxisAccumulator>,
+    joints: Vec<JointAccumulator>,
+    first_times: Vec<f64>,
+    max_closure_m: f64,
+    min_clearance_m: Option<f64>,
+}
+
+impl MetricsRecorder {
+    pub fn new(s: &Scenario) -> Self {
+        let onset = disturbance::first_onset(&s.disturbances);
+        let step = s.trajectory.step_target();
+        let tracking_start = s.outputs.tracking_window_s;
+        let axes: Vec<AxisAccumulator> = (0..3)
+            .map(|a| AxisAccumulator {
+                integrals: signal::IntegralErrors::new(0.0),
+                step: step.filter(|(_, target)| (target[a] * 1e3).abs() > 1e-9).map(|(t0, target)| {
+                    let yf = target[a] * 1e3;
+                    (signal::RiseTime::new(t0, 0.0, yf), signal::SettlingTime::new(t0, 0.0, yf, SETTLING_BAND), signal::Overshoot::new(t0, 0.0, yf))
+                }),
+                steady_state: step.map(|_| signal::SteadyStateError::new(SSE_WINDOW_S)),
+                tracking: step.is_none().then(|| (signal::TrackingErrors::new(tracking_start), signal::TrackingErrors::new(tracking_start))),
+                // on the tracking error, so it also means something while the reference moves
+                recovery: onset.map(|d| signal::Recovery::new(d, s.outputs.recovery_band_mm, 0.1)),
+            })
+            .collect();
+        let joints = (0..3)
+            .map(|_| JointAccumulator { error: signal::TrackingErrors::new(tracking_start), peak_current_a: 0.0, peak_torque_nm: 0.0, saturated_samples: 0 })
+            .collect();
+        MetricsRecorder { onset, physics_axes: axes.clone(), axes, joints, first_times: Vec::with_capacity(2), max_closure_m: 0.0, min_clearance_m: None }
+    }
+
+    pub fn push(&mut self, f: &Frame) {
+        let t = f.t;
+        if self.first_times.len() < 2 {
+            self.first_times.push(t);
+        }
+        let before_onset = self.onset.is_none_or(|d| t < d);
+        for a in 0..3 {
+            self.axes[a].push(t, f.reference[a], f.fk_position[a], f.physics_position[a], before_onset);
+            self.physics_axes[a].push(t, f.reference[a], f.physics_position[a], f.physics_position[a], before_onset);
+        }
+        for (i, j) in self.joints.iter_mut().enumerate() {
+            j.error.push(t, (f.theta_ref[i] - f.theta[i]).to_degrees());
+            j.peak_current_a = j.peak_current_a.max(f.current[i].abs());
+            j.peak_torque_nm = j.peak_torque_nm.max(f.joint_torque[i].abs());
+            j.saturated_samples += usize::from(f.saturated[i]);
+        }
+        self.max_closure_m = self.max_closure_m.max(f.max_closure_m);
+        if let Some(c) = f.clearance_m {
+            self.min_clearance_m = Some(self.min_clearance_m.map_or(c, |m| m.min(c)));
+        }
+    }
+
+    pub fn finish(&self) -> RunMetrics {
+        let dt = if self.first_times.len() > 1 { self.first_times[1] - self.first_times[0] } else { 0.0 };
+        let named = |set: &[AxisAccumulator]| set.iter().zip(["x", "y", "z"]).map(|(m, name)| (name.to_string(), m.finish())).collect();
+        let joints = self
+            .joints
+            .iter()
+            .map(|j| {
+                let (rms, max) = j.error.finish().map_or((None, None), |(r, m)| (Some(r), Some(m)));
+                JointMetrics {
+                    rms_error_deg: rms,
+                    max_error_deg: max,
+                    peak_current_a: j.peak_current_a,
+                    peak_torque_nm: j.peak_torque_nm,
+                    saturation_time_s: j.saturated_samples as f64 * dt,
                 }
-            }
-            m.steady_state_error_mm = signal::steady_state_error(ts, &e[..end], SSE_WINDOW_S);
-        } else {
-            if let Some((rms, max)) = signal::tracking_errors(&t, &e, tracking_start) {
-                m.rms_error_mm = Some(rms);
-                m.max_error_mm = Some(max);
-            }
-            m.physics_rms_error_mm = signal::tracking_errors(&t, &e_phys, tracking_start).map(|v| v.0);
-        }
-        if let Some(d) = onset {
-            // on the tracking error, so it also means something while the reference moves
-            if let Some((time, peak)) = signal::recovery(&t, &e, d, s.outputs.recovery_band_mm, 0.1) {
-                m.recovery_time_s = time;
-                m.peak_deviation_mm = Some(peak);
-            }
-        }
-        axes.insert(name.to_string(), m);
+            })
+            .collect();
+        RunMetrics { axes: named(&self.axes), physics_axes: named(&self.physics_axes), joints, max_closure_error_mm: self.max_closure_m * 1e3, min_clearance_mm: self.min_clearance_m.map(|c| c * 1e3) }
     }
-    let joints = (0..3)
-        .map(|i| {
-            let e: Vec<f64> = frames.iter().map(|f| (f.theta_ref[i] - f.theta[i]).to_degrees()).collect();
-            let (rms, max) = signal::tracking_errors(&t, &e, tracking_start).map_or((None, None), |(r, m)| (Some(r), Some(m)));
-            JointMetrics {
-                rms_error_deg: rms,
-                max_error_deg: max,
-                peak_current_a: frames.iter().map(|f| f.current[i].abs()).fold(0.0, f64::max),
-                peak_torque_nm: frames.iter().map(|f| f.joint_torque[i].abs()).fold(0.0, f64::max),
-                saturation_time_s: frames.iter().filter(|f| f.saturated[i]).count() as f64 * dt,
-            }
-        })
-        .collect();
-    RunMetrics {
-        axes,
-        joints,
-        max_closure_error_mm: frames.iter().map(|f| f.max_closure_m).fold(0.0, f64::max) * 1e3,
-        min_clearance_mm: frames.iter().filter_map(|f| f.clearance_m).reduce(f64::min).map(|c| c * 1e3),
+}
+
+impl Observer for MetricsRecorder {
+    fn observe(&mut self, _: &DeltaModel, _: &MechanismPlant, frame: &Frame) {
+        self.push(frame);
     }
+}
+
+/// The metrics of recorded frames (the same accumulators a live run uses).
+pub fn compute(s: &Scenario, frames: &[Frame]) -> RunMetrics {
+    let mut m = MetricsRecorder::new(s);
+    frames.iter().for_each(|f| m.push(f));
+    m.finish()
 }
 
 #[cfg(test)]

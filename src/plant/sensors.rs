@@ -1,5 +1,5 @@
-//! Joint encoders: quantization to the encoder's resolution at the joint, plus
-//! optional seeded Gaussian noise. Pure, so it is testable without the physics.
+//! Joint encoders: quantization to the encoder's resolution at the joint, an
+//! optional homing offset, plus optional seeded Gaussian noise. Pure, so it is testable without the physics.
 
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -9,12 +9,14 @@ pub struct Encoder {
     /// Joint-side resolution (rad per count); 0 = ideal.
     pub resolution_rad: f64,
     pub noise_std_rad: f64,
+    /// Homing error: what the encoder reads at the true zero (rad).
+    pub offset_rad: f64,
     rng: ChaCha8Rng,
 }
 
 impl Encoder {
     pub fn ideal() -> Self {
-        Encoder { resolution_rad: 0.0, noise_std_rad: 0.0, rng: ChaCha8Rng::seed_from_u64(0) }
+        Encoder { resolution_rad: 0.0, noise_std_rad: 0.0, offset_rad: 0.0, rng: ChaCha8Rng::seed_from_u64(0) }
     }
 
     /// A motor-shaft encoder of `counts_per_motor_rev` behind a gear of `ratio`.
@@ -22,11 +24,18 @@ impl Encoder {
         Encoder {
             resolution_rad: std::f64::consts::TAU / (counts_per_motor_rev as f64 * ratio),
             noise_std_rad,
+            offset_rad: 0.0,
             rng: ChaCha8Rng::seed_from_u64(seed),
         }
     }
 
+    /// The same encoder homed `offset_rad` off.
+    pub fn with_offset(self, offset_rad: f64) -> Self {
+        Encoder { offset_rad, ..self }
+    }
+
     pub fn measure(&mut self, angle_rad: f64) -> f64 {
+        let angle_rad = if self.offset_rad != 0.0 { angle_rad + self.offset_rad } else { angle_rad };
         let q = if self.resolution_rad > 0.0 { (angle_rad / self.resolution_rad).floor() * self.resolution_rad } else { angle_rad };
         if self.noise_std_rad > 0.0 {
             q + self.noise_std_rad * standard_normal(&mut self.rng)
@@ -54,6 +63,13 @@ mod tests {
         assert!((e.resolution_rad - res).abs() < 1e-15);
         let m = e.measure(10.4 * res);
         assert!((m - 10.0 * res).abs() < 1e-15);
+    }
+
+    #[test]
+    fn a_homing_offset_shifts_the_reading_by_whole_counts() {
+        let res = std::f64::consts::TAU / 148_000.0;
+        let mut e = Encoder::motor_side(2000, 74.0, 0.0, 1).with_offset(-20.0 * res);
+        assert!((e.measure(10.4 * res) - (-10.0 * res)).abs() < 1e-15);
     }
 
     #[test]

@@ -7,6 +7,7 @@ use std::path::{Path, PathBuf};
 
 use super::disturbance::DisturbanceSpec;
 use super::lamp::LampSpec;
+use super::plant::PlantSection;
 use super::toml_error;
 use super::trajectory::TrajectorySpec;
 use crate::control::fuzzy::FuzzyConfig;
@@ -166,6 +167,15 @@ pub struct Scenario {
     pub disturbances: Vec<DisturbanceSpec>,
     #[serde(default)]
     pub sensors: SensorSection,
+    /// How the true machine differs from the nominal model (physics and motors only).
+    #[serde(default, skip_serializing_if = "PlantSection::is_nominal")]
+    pub plant: PlantSection,
+    /// For studies (`sweep`): distributions of `[plant]` keys. `run` ignores it.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub uncertainty: Option<super::study_tables::UncertaintySection>,
+    /// For studies: the specification each run is judged against. `run` ignores it.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub goals: Option<super::study_tables::GoalsSection>,
     #[serde(default)]
     pub outputs: OutputSection,
     pub lamp: Option<LampSpec>,
@@ -194,9 +204,15 @@ impl Scenario {
         if text.trim().is_empty() {
             return Err(Error::Scenario { file: path.into(), location: String::new(), key: "<document>".into(), reason: "the file is empty".into() });
         }
+        // the trajectory first, read kind by kind so that its errors keep their spans
+        let doc = toml::de::DeTable::parse(text).map_err(|e| toml_error(path, text, e))?;
+        if let Some(t) = doc.get_ref().get("trajectory") {
+            super::trajectory::check_spanned(t.clone()).map_err(|(span, m)| toml_error::spanned_error(path, text, span, &m))?;
+        }
         let mut s: Scenario = toml::from_str(text).map_err(|e| toml_error(path, text, e))?;
         s.source = path.to_path_buf();
-        s.validate()?;
+        // a range check names its key; the document knows where that key's value is
+        s.validate().map_err(|e| toml_error::locate(e, doc.get_ref(), text))?;
         Ok(s)
     }
 
@@ -219,7 +235,11 @@ impl Scenario {
         if self.compare.is_empty() {
             return Err(self.bad("compare", "needs at least one controller"));
         }
+        if let Some((_, twice)) = self.compare.iter().enumerate().find(|(i, k)| self.compare[..*i].contains(k)) {
+            return Err(self.bad("compare", format!("`{}` is listed twice; each controller runs once", twice.name())));
+        }
         self.physics.validate().map_err(|(k, r)| self.bad(format!("physics.{k}"), r))?;
+        self.plant.validate().map_err(|(k, r)| self.bad(format!("plant.{k}"), r))?;
         let rate = self.control.rate_hz;
         if !finite_pos(rate) {
             return Err(self.bad("control.rate_hz", format!("{rate} must be > 0")));

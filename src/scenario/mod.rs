@@ -3,7 +3,9 @@
 pub mod config;
 pub mod disturbance;
 pub mod lamp;
+pub mod plant;
 pub mod profile;
+pub mod study_tables;
 pub mod toml_error;
 pub mod trajectory;
 

@@ -14,54 +14,117 @@ pub enum Pattern {
     Spiral,
 }
 
+/// A trajectory, tagged by `kind`. Each kind is a struct of its own so that a bad
+/// value is reported at its own key, line and column (see `check_spanned`).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
+#[serde(tag = "kind", rename_all = "snake_case")]
 pub enum TrajectorySpec {
-    /// The paper's step: the reference jumps to `target_mm` at `at_s`.
-    Step {
-        target_mm: [f64; 3],
-        #[serde(default)]
-        at_s: f64,
-    },
-    /// p(t) = amplitude·sin(2π f t + phase) + ramp·t, per axis.
-    Sine {
-        amplitude_mm: [f64; 3],
-        frequency_hz: f64,
-        #[serde(default)]
-        ramp_mm_per_s: [f64; 3],
-        #[serde(default)]
-        phase_deg: f64,
-    },
-    /// Minimum-jerk move from home to `target_mm`.
-    MinJerk {
-        target_mm: [f64; 3],
-        #[serde(default)]
-        start_s: f64,
-        duration_s: f64,
-    },
-    /// Minimum-jerk segments through `points_mm`, starting at home, one duration per segment.
-    Waypoints { points_mm: Vec<[f64; 3]>, segment_s: Vec<f64> },
-    /// The application: approach above the lamp, lower to the stand-off, circle or
-    /// spiral over the light, retract. Heights are of the nozzle tip; the platform
-    /// reference is offset by the tool frame measured on the model.
-    CleaningPass {
-        /// Nozzle tip relative to the platform centre (m); set from the model, not a key.
-        #[serde(skip)]
-        tool_offset_m: [f64; 3],
-        /// Lamp centre (top face), work frame.
-        lamp_mm: [f64; 3],
-        standoff_mm: f64,
-        clearance_above_mm: f64,
-        radius_mm: f64,
-        #[serde(default)]
-        pattern: Pattern,
-        #[serde(default = "one")]
-        turns: f64,
-        approach_s: f64,
-        lower_s: f64,
-        pass_s: f64,
-        retract_s: f64,
-    },
+    Step(StepSpec),
+    Sine(SineSpec),
+    MinJerk(MinJerkSpec),
+    Waypoints(WaypointsSpec),
+    CleaningPass(CleaningPassSpec),
+}
+
+/// The names of the kinds, to read `kind` on its own.
+#[derive(Debug, Clone, Copy, Deserialize)]
+#[serde(rename_all = "snake_case")]
+enum TrajectoryKind {
+    Step,
+    Sine,
+    MinJerk,
+    Waypoints,
+    CleaningPass,
+}
+
+/// The paper's step: the reference jumps to `target_mm` at `at_s`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct StepSpec {
+    pub target_mm: [f64; 3],
+    #[serde(default)]
+    pub at_s: f64,
+}
+
+/// p(t) = amplitude·sin(2π f t + phase) + ramp·t, per axis.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SineSpec {
+    pub amplitude_mm: [f64; 3],
+    pub frequency_hz: f64,
+    #[serde(default)]
+    pub ramp_mm_per_s: [f64; 3],
+    #[serde(default)]
+    pub phase_deg: f64,
+}
+
+/// Minimum-jerk move from home to `target_mm`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct MinJerkSpec {
+    pub target_mm: [f64; 3],
+    #[serde(default)]
+    pub start_s: f64,
+    pub duration_s: f64,
+}
+
+/// Minimum-jerk segments through `points_mm`, starting at home, one duration per segment.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct WaypointsSpec {
+    pub points_mm: Vec<[f64; 3]>,
+    pub segment_s: Vec<f64>,
+}
+
+/// The application: approach above the lamp, lower to the stand-off, circle or
+/// spiral over the light, retract. Heights are of the nozzle tip; the platform
+/// reference is offset by the tool frame measured on the model.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct CleaningPassSpec {
+    /// Nozzle tip relative to the platform centre (m); set from the model, not a key.
+    #[serde(skip)]
+    pub tool_offset_m: [f64; 3],
+    /// Lamp centre (top face), work frame.
+    pub lamp_mm: [f64; 3],
+    pub standoff_mm: f64,
+    pub clearance_above_mm: f64,
+    pub radius_mm: f64,
+    #[serde(default)]
+    pub pattern: Pattern,
+    #[serde(default = "one")]
+    pub turns: f64,
+    pub approach_s: f64,
+    pub lower_s: f64,
+    pub pass_s: f64,
+    pub retract_s: f64,
+}
+
+/// A parse error at a byte span of the scenario text.
+pub type SpannedError = (Option<std::ops::Range<usize>>, String);
+
+/// Reads a `[trajectory]` table kind by kind, straight from the spanned document, so
+/// that an error carries the span of the bad value or key. (serde's internally tagged
+/// enums buffer the table first and lose every span but the table's own.)
+pub fn check_spanned(table: toml::Spanned<toml::de::DeValue<'_>>) -> Result<(), SpannedError> {
+    use toml::de::{DeValue, ValueDeserializer};
+    let span = table.span();
+    let DeValue::Table(mut fields) = table.into_inner() else {
+        return Err((Some(span), "must be a table with a `kind`".into()));
+    };
+    let Some(kind) = fields.remove("kind") else {
+        return Err((Some(span), "missing field `kind`".into()));
+    };
+    let rest = ValueDeserializer::from(toml::Spanned::new(span, DeValue::Table(fields)));
+    let kind = TrajectoryKind::deserialize(ValueDeserializer::from(kind));
+    let checked = match kind.map_err(|e| (e.span(), e.message().to_string()))? {
+        TrajectoryKind::Step => StepSpec::deserialize(rest).map(drop),
+        TrajectoryKind::Sine => SineSpec::deserialize(rest).map(drop),
+        TrajectoryKind::MinJerk => MinJerkSpec::deserialize(rest).map(drop),
+        TrajectoryKind::Waypoints => WaypointsSpec::deserialize(rest).map(drop),
+        TrajectoryKind::CleaningPass => CleaningPassSpec::deserialize(rest).map(drop),
+    };
+    checked.map_err(|e| (e.span(), e.message().to_string()))
 }
 
 fn one() -> f64 {
@@ -121,7 +184,7 @@ impl TrajectorySpec {
         let bad = |k: &str, r: &str| Err((format!("trajectory.{k}"), r.to_string()));
         let finite = |v: &[f64]| v.iter().all(|x| x.is_finite());
         match self {
-            TrajectorySpec::Step { target_mm, at_s } => {
+            TrajectorySpec::Step(StepSpec { target_mm, at_s }) => {
                 if !finite(target_mm) {
                     return bad("target_mm", "must be finite");
                 }
@@ -129,7 +192,7 @@ impl TrajectorySpec {
                     return bad("at_s", "must be >= 0");
                 }
             }
-            TrajectorySpec::Sine { amplitude_mm, frequency_hz, ramp_mm_per_s, phase_deg } => {
+            TrajectorySpec::Sine(SineSpec { amplitude_mm, frequency_hz, ramp_mm_per_s, phase_deg }) => {
                 if !finite(amplitude_mm) || !finite(ramp_mm_per_s) || !phase_deg.is_finite() {
                     return bad("amplitude_mm", "amplitude, ramp and phase must be finite");
                 }
@@ -137,7 +200,7 @@ impl TrajectorySpec {
                     return bad("frequency_hz", "must be > 0");
                 }
             }
-            TrajectorySpec::MinJerk { target_mm, start_s, duration_s } => {
+            TrajectorySpec::MinJerk(MinJerkSpec { target_mm, start_s, duration_s }) => {
                 if !finite(target_mm) {
                     return bad("target_mm", "must be finite");
                 }
@@ -148,7 +211,7 @@ impl TrajectorySpec {
                     return bad("duration_s", "must be > 0");
                 }
             }
-            TrajectorySpec::Waypoints { points_mm, segment_s } => {
+            TrajectorySpec::Waypoints(WaypointsSpec { points_mm, segment_s }) => {
                 if points_mm.is_empty() {
                     return bad("points_mm", "needs at least one point");
                 }
@@ -162,7 +225,7 @@ impl TrajectorySpec {
                     return bad("segment_s", "every duration must be > 0");
                 }
             }
-            TrajectorySpec::CleaningPass { lamp_mm, standoff_mm, clearance_above_mm, radius_mm, turns, approach_s, lower_s, pass_s, retract_s, .. } => {
+            TrajectorySpec::CleaningPass(CleaningPassSpec { lamp_mm, standoff_mm, clearance_above_mm, radius_mm, turns, approach_s, lower_s, pass_s, retract_s, .. }) => {
                 if !finite(lamp_mm) {
                     return bad("lamp_mm", "must be finite");
                 }
@@ -188,17 +251,17 @@ impl TrajectorySpec {
     /// Work-frame reference at time t (s).
     pub fn sample(&self, t: f64) -> ReferenceSample {
         match self {
-            TrajectorySpec::Step { target_mm, at_s } => {
+            TrajectorySpec::Step(StepSpec { target_mm, at_s }) => {
                 ReferenceSample::at_rest(if t >= *at_s { mm(target_mm) } else { Vector3::zeros() })
             }
-            TrajectorySpec::Sine { amplitude_mm, frequency_hz, ramp_mm_per_s, phase_deg } => {
+            TrajectorySpec::Sine(SineSpec { amplitude_mm, frequency_hz, ramp_mm_per_s, phase_deg }) => {
                 let w = std::f64::consts::TAU * frequency_hz;
                 let arg = w * t + phase_deg.to_radians();
                 let (a, r) = (mm(amplitude_mm), mm(ramp_mm_per_s));
                 ReferenceSample { position: a * arg.sin() + r * t, velocity: a * (w * arg.cos()) + r, acceleration: -a * (w * w * arg.sin()) }
             }
-            TrajectorySpec::MinJerk { target_mm, start_s, duration_s } => segment(Vector3::zeros(), mm(target_mm), *start_s, *duration_s, t),
-            TrajectorySpec::Waypoints { points_mm, segment_s } => {
+            TrajectorySpec::MinJerk(MinJerkSpec { target_mm, start_s, duration_s }) => segment(Vector3::zeros(), mm(target_mm), *start_s, *duration_s, t),
+            TrajectorySpec::Waypoints(WaypointsSpec { points_mm, segment_s }) => {
                 let mut from = Vector3::zeros();
                 let mut t0 = 0.0;
                 for (p, d) in points_mm.iter().zip(segment_s) {
@@ -211,7 +274,7 @@ impl TrajectorySpec {
                 }
                 ReferenceSample::at_rest(from)
             }
-            TrajectorySpec::CleaningPass { tool_offset_m, lamp_mm, standoff_mm, clearance_above_mm, radius_mm, pattern, turns, approach_s, lower_s, pass_s, retract_s } => {
+            TrajectorySpec::CleaningPass(CleaningPassSpec { tool_offset_m, lamp_mm, standoff_mm, clearance_above_mm, radius_mm, pattern, turns, approach_s, lower_s, pass_s, retract_s }) => {
                 // plan the nozzle tip; the platform centre sits above it by the tool offset
                 let lamp = mm(lamp_mm) - Vector3::from(*tool_offset_m);
                 let r = radius_mm * 1e-3;
@@ -239,7 +302,7 @@ impl TrajectorySpec {
 
     /// Binds the nozzle tip offset (platform centre → tool frame) measured on the model.
     pub fn set_tool_offset(&mut self, offset_m: Vector3<f64>) {
-        if let TrajectorySpec::CleaningPass { tool_offset_m, .. } = self {
+        if let TrajectorySpec::CleaningPass(CleaningPassSpec { tool_offset_m, .. }) = self {
             *tool_offset_m = offset_m.into();
         }
     }
@@ -247,19 +310,19 @@ impl TrajectorySpec {
     /// When the reference stops changing (for metrics windows); None if never.
     pub fn settles_at(&self) -> Option<f64> {
         match self {
-            TrajectorySpec::Step { at_s, .. } => Some(*at_s),
-            TrajectorySpec::Sine { .. } => None,
-            TrajectorySpec::MinJerk { start_s, duration_s, .. } => Some(start_s + duration_s),
-            TrajectorySpec::Waypoints { segment_s, .. } => Some(segment_s.iter().sum()),
-            TrajectorySpec::CleaningPass { approach_s, lower_s, pass_s, retract_s, .. } => Some(approach_s + lower_s + pass_s + retract_s),
+            TrajectorySpec::Step(StepSpec { at_s, .. }) => Some(*at_s),
+            TrajectorySpec::Sine(SineSpec { .. }) => None,
+            TrajectorySpec::MinJerk(MinJerkSpec { start_s, duration_s, .. }) => Some(start_s + duration_s),
+            TrajectorySpec::Waypoints(WaypointsSpec { segment_s, .. }) => Some(segment_s.iter().sum()),
+            TrajectorySpec::CleaningPass(CleaningPassSpec { approach_s, lower_s, pass_s, retract_s, .. }) => Some(approach_s + lower_s + pass_s + retract_s),
         }
     }
 
     /// The step's start and final value, when this is a step-like move from home.
     pub fn step_target(&self) -> Option<(f64, Vector3<f64>)> {
         match self {
-            TrajectorySpec::Step { target_mm, at_s } => Some((*at_s, mm(target_mm))),
-            TrajectorySpec::MinJerk { target_mm, start_s, .. } => Some((*start_s, mm(target_mm))),
+            TrajectorySpec::Step(StepSpec { target_mm, at_s }) => Some((*at_s, mm(target_mm))),
+            TrajectorySpec::MinJerk(MinJerkSpec { target_mm, start_s, .. }) => Some((*start_s, mm(target_mm))),
             _ => None,
         }
     }
@@ -282,7 +345,7 @@ mod tests {
 
     #[test]
     fn paper_sine_and_its_derivatives() {
-        let t = TrajectorySpec::Sine { amplitude_mm: [2.0, 2.0, 0.0], frequency_hz: 0.3, ramp_mm_per_s: [0.0, 0.0, 1.0], phase_deg: 0.0 };
+        let t = TrajectorySpec::Sine(SineSpec { amplitude_mm: [2.0, 2.0, 0.0], frequency_hz: 0.3, ramp_mm_per_s: [0.0, 0.0, 1.0], phase_deg: 0.0 });
         let s = t.sample(1.0 / 1.2); // a quarter period
         assert!((s.position.x - 0.002).abs() < 1e-15 && (s.position.z - 1e-3 / 1.2).abs() < 1e-15);
         check_derivatives(&t, &[0.3, 1.7, 5.2]);
@@ -290,7 +353,7 @@ mod tests {
 
     #[test]
     fn cleaning_pass_is_continuous_and_circles_at_the_standoff() {
-        let t = TrajectorySpec::CleaningPass {
+        let t = TrajectorySpec::CleaningPass(CleaningPassSpec {
             tool_offset_m: [0.0; 3],
             lamp_mm: [100.0, 50.0, -150.0],
             standoff_mm: 20.0,
@@ -302,7 +365,7 @@ mod tests {
             lower_s: 0.5,
             pass_s: 3.0,
             retract_s: 0.5,
-        };
+        });
         check_derivatives(&t, &[0.4, 1.2, 2.0, 3.3, 4.7]);
         let mid = t.sample(1.5 + 1.5).position * 1e3;
         assert!((mid.z - (-130.0)).abs() < 1e-9);
@@ -315,7 +378,7 @@ mod tests {
 
     #[test]
     fn waypoints_pass_through_their_points() {
-        let t = TrajectorySpec::Waypoints { points_mm: vec![[10.0, 0.0, 0.0], [10.0, 20.0, -5.0]], segment_s: vec![0.5, 1.0] };
+        let t = TrajectorySpec::Waypoints(WaypointsSpec { points_mm: vec![[10.0, 0.0, 0.0], [10.0, 20.0, -5.0]], segment_s: vec![0.5, 1.0] });
         assert!((t.sample(0.5).position * 1e3 - Vector3::new(10.0, 0.0, 0.0)).norm() < 1e-9);
         assert!((t.sample(9.0).position * 1e3 - Vector3::new(10.0, 20.0, -5.0)).norm() < 1e-9);
         check_derivatives(&t, &[0.2, 0.9]);

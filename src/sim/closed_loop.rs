@@ -10,15 +10,16 @@
 use nalgebra::{Matrix3, Vector3};
 use serde::Serialize;
 
-use super::delta_io::DeltaIo;
 use super::joint_reference::JointReference;
+use super::measurement_delay::MeasurementDelay;
+use super::true_plant::TruePlant;
 use super::watchdog::Watchdog;
 use crate::actuator::{DcMotor, MotorOutput};
 use crate::control::{ControlSample, FuzzyPid, FuzzyPidConfig, JointController, Pid, PidConfig, PidGains, VoltageFeedforward};
 use crate::error::{Error, Result};
 use crate::kinematics::statics;
 use crate::model::DeltaModel;
-use crate::plant::{Encoder, MechanismPlant};
+use crate::plant::MechanismPlant;
 use crate::scenario::{disturbance, ControllerKind, LoopMode, Scenario};
 use crate::scenario::lamp::LampSpec;
 use crate::sim::clearance::LampClearance;
@@ -72,7 +73,7 @@ pub struct RunOutcome {
     pub wall_s: f64,
     /// Wall time inside the physics step (the rest is control, motors, sensors, telemetry).
     pub physics_wall_s: f64,
-    /// Set when the run stopped early (watchdog or lamp contact).
+    /// Set when the run stopped early (watchdog, lamp contact, or the user's interrupt).
     pub aborted: Option<String>,
 }
 
@@ -107,6 +108,11 @@ fn controllers(model: &DeltaModel, s: &Scenario, kind: ControllerKind) -> Vec<Jo
         .collect()
 }
 
+/// Checks the `[plant]` deviations against the model; names the key.
+pub fn check_plant(model: &DeltaModel, s: &Scenario) -> Result<()> {
+    TruePlant::check(model, &s.plant).map_err(|(k, r)| Error::Scenario { file: s.source.clone(), location: String::new(), key: format!("plant.{k}"), reason: r })
+}
+
 /// Checks that every reference point of the scenario is reachable; names the first bad one.
 pub fn check_reachability(model: &DeltaModel, s: &Scenario) -> Result<()> {
     let kin = &model.kinematics;
@@ -132,21 +138,15 @@ pub fn check_reachability(model: &DeltaModel, s: &Scenario) -> Result<()> {
 pub fn run(model: &DeltaModel, s: &Scenario, kind: ControllerKind, observer: &mut dyn Observer) -> Result<RunOutcome> {
     let started = std::time::Instant::now();
     let kin = &model.kinematics;
-    let (mut plant, io) = DeltaIo::build_plant(model, &s.physics, s.payload_kg, true);
+    // the truth: what the physics and the motors simulate; the controller keeps `model`
+    check_plant(model, s)?;
+    let truth = TruePlant::new(model, s.payload_kg, &s.plant);
+    let (mut plant, io) = truth.build(model, &s.physics, true);
     let specs = &model.mechanism.actuators;
-    let mut motors: Vec<DcMotor> = specs.iter().map(DcMotor::new).collect();
+    let mut motors: Vec<DcMotor> = truth.actuators.iter().map(DcMotor::new).collect();
     let feedforward: Vec<VoltageFeedforward> = specs.iter().map(VoltageFeedforward::new).collect();
-    let mut encoders: Vec<Encoder> = specs
-        .iter()
-        .enumerate()
-        .map(|(i, a)| match (&a.encoder, s.sensors.encoder) {
-            (Some(e), true) => {
-                let res = std::f64::consts::TAU / (e.counts_per_motor_rev as f64 * a.gearhead.ratio);
-                Encoder::motor_side(e.counts_per_motor_rev, a.gearhead.ratio, s.sensors.noise_counts * res, s.sensors.seed.wrapping_add(i as u64))
-            }
-            _ => Encoder::ideal(),
-        })
-        .collect();
+    let mut encoders = truth.encoders(s.sensors.encoder, s.sensors.noise_counts, s.sensors.seed);
+    let mut delayed = MeasurementDelay::new(truth.measurement_delay_samples);
     let mut ctrl = controllers(model, s, kind);
     let reference = JointReference::new(kin);
     let watchdog = Watchdog::new(model, s.outputs.max_closure_mm * 1e-3);
@@ -156,11 +156,11 @@ pub fn run(model: &DeltaModel, s: &Scenario, kind: ControllerKind, observer: &mu
         _ => Default::default(),
     }).collect();
 
-    // start in steady state at home: motors carry the static holding torque
+    // start at rest at home: the motors carry the true plant's static holding torque
     let home_theta = io.theta(&plant);
-    let hold = statics::holding_torques(kin, &model.masses, &home_theta, s.payload_kg, Vector3::zeros()).unwrap_or([0.0; 3]);
+    let hold = statics::holding_torques(kin, &truth.masses, &home_theta, truth.payload_kg, Vector3::zeros()).unwrap_or([0.0; 3]);
     for i in 0..3 {
-        let current = hold[i] / specs[i].joint_torque_per_amp();
+        let current = hold[i] / truth.actuators[i].joint_torque_per_amp();
         motors[i].set_current(current);
         if !s.control.feedforward {
             ctrl[i].pid_mut().set_integral(motors[i].steady_voltage(current, 0.0));
@@ -179,7 +179,7 @@ pub fn run(model: &DeltaModel, s: &Scenario, kind: ControllerKind, observer: &mu
         let t = k as f64 * dt_c;
         // sensors → FK
         let theta_true = io.theta(&plant);
-        let theta_meas = [0, 1, 2].map(|i| encoders[i].measure(theta_true[i]));
+        let theta_meas = delayed.push([0, 1, 2].map(|i| encoders[i].measure(theta_true[i])));
         let fk = kin.fk(&theta_meas).map(|p| kin.base_to_work(p)).unwrap_or(Vector3::repeat(f64::NAN));
         // reference → IK
         let r = s.trajectory.sample(t);
@@ -243,6 +243,10 @@ pub fn run(model: &DeltaModel, s: &Scenario, kind: ControllerKind, observer: &mu
         }
         if let Err(reason) = watchdog.check(&plant, &io, frame.max_closure_m) {
             aborted = Some(format!("watchdog at t = {:.4} s: {reason}", plant.time_s()));
+            break;
+        }
+        if super::interrupt::requested().is_some() {
+            aborted = Some(super::interrupt::message(t));
             break;
         }
         if k == n_control {

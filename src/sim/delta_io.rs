@@ -4,7 +4,7 @@
 use nalgebra::Vector3;
 
 use crate::model::DeltaModel;
-use crate::plant::{MechanismPlant, PhysicsConfig, PlantExtras};
+use crate::plant::{MechanismPlant, PhysicsConfig};
 
 #[derive(Debug, Clone)]
 pub struct DeltaIo {
@@ -26,21 +26,10 @@ impl DeltaIo {
         }
     }
 
-    /// Builds the plant with each motor's reflected inertia on its shoulder and an
-    /// optional payload at the platform centre.
+    /// The nominal plant (no `[plant]` deviations) with each motor's reflected inertia
+    /// on its shoulder when `with_rotors` and a payload at the platform centre.
     pub fn build_plant(model: &DeltaModel, physics: &PhysicsConfig, payload_kg: f64, with_rotors: bool) -> (MechanismPlant, DeltaIo) {
-        let mut extras = PlantExtras::default();
-        if payload_kg > 0.0 {
-            extras.payloads.push((model.geometry.platform_link, payload_kg, nalgebra::Point3::origin()));
-        }
-        if with_rotors {
-            for (arm, spec) in model.geometry.arms.iter().zip(&model.mechanism.actuators) {
-                extras.joint_inertia.push((arm.shoulder_joint, spec.reflected_inertia_kg_m2()));
-            }
-        }
-        let plant = MechanismPlant::build(&model.mechanism, physics, &extras);
-        let io = DeltaIo::new(model, &plant);
-        (plant, io)
+        super::true_plant::TruePlant::nominal(model, payload_kg).build(model, physics, with_rotors)
     }
 
     /// theta_i (rad, below the base plane), exact from the physics.

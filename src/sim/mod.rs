@@ -3,9 +3,13 @@
 pub mod clearance;
 pub mod closed_loop;
 pub mod delta_io;
+pub mod interrupt;
 pub mod joint_reference;
+pub mod measurement_delay;
+pub mod true_plant;
 pub mod validation;
 pub mod watchdog;
 
 pub use closed_loop::{run, Fanout, Frame, Observer, RunOutcome};
 pub use delta_io::DeltaIo;
+pub use true_plant::TruePlant;

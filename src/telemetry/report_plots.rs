@@ -29,12 +29,12 @@ pub const FUZZY: RGBColor = RGBColor(31, 119, 180);
 pub const LITERAL: RGBColor = RGBColor(44, 160, 44);
 
 /// A figure that can draw itself on any plotters backend.
-trait Figure {
+pub(super) trait Figure {
     fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> std::result::Result<(), String>;
 }
 
 /// Writes `stem.png` and `stem.svg` of one figure.
-fn both(dir: &Path, stem: &str, size: (u32, u32), figure: &impl Figure) -> Result<()> {
+pub(super) fn both(dir: &Path, stem: &str, size: (u32, u32), figure: &impl Figure) -> Result<()> {
     let png = dir.join(format!("{stem}.png"));
     write_atomically(&png, |tmp| {
         let root = BitMapBackend::new(tmp, size).into_drawing_area();

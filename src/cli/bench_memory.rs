@@ -1,0 +1,68 @@
+//! `delta-twin bench --memory`: peak resident memory of a long run, measured on child
+//! processes of this same binary (one per setting, so no measurement inherits another's
+//! peak): a spiral cleaning pass over the whole allowed duration, both controllers,
+//! once without outputs and once with the CSV. The figure is the kernel's own
+//! (`wait4`'s ru_maxrss), not an estimate.
+
+use serde::Serialize;
+use std::path::{Path, PathBuf};
+use std::process::{Command, Stdio};
+
+use crate::error::{Error, Result};
+
+#[derive(Debug, Serialize)]
+pub struct MemoryRun {
+    pub setting: &'static str,
+    pub simulated_s: f64,
+    pub peak_rss_mb: f64,
+    pub wall_s: f64,
+    pub exit_code: i32,
+}
+
+/// The long scenario: the shipped cleaning pass, spiral, stretched to `duration_s`.
+fn long_scenario(dir: &Path, duration_s: f64) -> Result<PathBuf> {
+    let shipped = super::run::default_scenario().with_file_name("cleaning_pass.toml");
+    let text = std::fs::read_to_string(&shipped).map_err(|e| Error::Read { file: shipped.clone(), reason: e.to_string() })?;
+    let mut doc: toml::Table = toml::from_str(&text).map_err(|e| Error::Runtime(format!("{}: {e}", shipped.display())))?;
+    doc.insert("duration_s".into(), duration_s.into());
+    doc.insert("model".into(), crate::model::DeltaModel::default_path().canonicalize().unwrap_or_default().display().to_string().into());
+    if let Some(toml::Value::Table(t)) = doc.get_mut("trajectory") {
+        let fixed: f64 = ["approach_s", "lower_s", "retract_s"].iter().filter_map(|k| t.get(*k).and_then(|v| v.as_float())).sum();
+        t.insert("pattern".into(), "spiral".into());
+        t.insert("pass_s".into(), (duration_s - fixed - 1.0).max(1.0).into());
+        t.insert("turns".into(), (duration_s / 4.0).round().max(1.0).into());
+    }
+    let path = dir.join("long_cleaning.toml");
+    std::fs::write(&path, toml::to_string(&doc).map_err(|e| Error::Runtime(e.to_string()))?).map_err(|e| Error::Write { file: path.clone(), reason: e.to_string() })?;
+    Ok(path)
+}
+
+/// Runs this binary on `args` and returns its own peak RSS (MB) and exit code.
+fn child_peak(args: &[&str]) -> Result<(f64, i32)> {
+    let exe = std::env::current_exe().map_err(|e| Error::Runtime(e.to_string()))?;
+    let child = Command::new(exe).args(args).stdout(Stdio::null()).stderr(Stdio::null()).spawn().map_err(|e| Error::Runtime(e.to_string()))?;
+    let mut status = 0;
+    // SAFETY: a zeroed rusage is a valid out-parameter; wait4 reaps exactly this child.
+    let mut usage: libc::rusage = unsafe { std::mem::zeroed() };
+    let pid = unsafe { libc::wait4(child.id() as libc::pid_t, &mut status, 0, &mut usage) };
+    if pid < 0 {
+        return Err(Error::Runtime(format!("wait4: {}", std::io::Error::last_os_error())));
+    }
+    let code = if libc::WIFEXITED(status) { libc::WEXITSTATUS(status) } else { 128 + libc::WTERMSIG(status) };
+    // Linux reports ru_maxrss in KiB
+    Ok((usage.ru_maxrss as f64 / 1024.0, code))
+}
+
+pub fn measure(duration_s: f64) -> Result<Vec<MemoryRun>> {
+    let dir = tempfile::tempdir().map_err(|e| Error::Runtime(e.to_string()))?;
+    let scenario = long_scenario(dir.path(), duration_s)?;
+    let s = scenario.to_str().unwrap_or_default().to_string();
+    let csv = dir.path().join("long.csv").display().to_string();
+    let mut out = Vec::new();
+    for (setting, args) in [("no outputs", vec!["run", &s, "--json"]), ("csv", vec!["run", &s, "--json", "--csv", &csv])] {
+        let started = std::time::Instant::now();
+        let (peak, code) = child_peak(&args)?;
+        out.push(MemoryRun { setting, simulated_s: duration_s, peak_rss_mb: peak, wall_s: started.elapsed().as_secs_f64(), exit_code: code });
+    }
+    Ok(out)
+}

@@ -1,0 +1,170 @@
+//! `[plant]`: how the true machine differs from the nominal model. The controller side
+//! (IK, FK, Jacobian, feedforward, statics, the known `payload_kg`) never reads these;
+//! they reach the physics and the motors only, through the same plant builder.
+//! Every key defaults to "no deviation", and an absent table changes nothing.
+
+use serde::{Deserialize, Serialize};
+
+/// One value for all three arms, or one per arm.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(untagged)]
+pub enum PerArm {
+    Shared(f64),
+    Each([f64; 3]),
+}
+
+impl PerArm {
+    pub fn arm(&self, i: usize) -> f64 {
+        match self {
+            PerArm::Shared(v) => *v,
+            PerArm::Each(v) => v[i],
+        }
+    }
+
+    fn values(&self) -> [f64; 3] {
+        [0, 1, 2].map(|i| self.arm(i))
+    }
+}
+
+fn one() -> PerArm {
+    PerArm::Shared(1.0)
+}
+
+fn zero() -> PerArm {
+    PerArm::Shared(0.0)
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PlantSection {
+    /// A load on the platform that the controller does not know about (kg): tools,
+    /// water, a dirty nozzle. Its weight and inertia act on the physics only.
+    #[serde(default)]
+    pub unknown_payload_kg: f64,
+    /// Where that load sits, from the platform centre (mm, platform frame).
+    #[serde(default)]
+    pub unknown_payload_offset_mm: [f64; 3],
+    /// Scale on the URDF mass and inertia of each upper arm (manufacturing spread).
+    #[serde(default = "one")]
+    pub upper_arm_mass_scale: PerArm,
+    /// Scale on the mass and inertia of all six rods.
+    #[serde(default = "one_f64")]
+    pub rod_mass_scale: f64,
+    /// Scale on the platform and everything fixed to it (the nozzle).
+    #[serde(default = "one_f64")]
+    pub platform_mass_scale: f64,
+    /// Scale on the shoulders' Coulomb friction (seal wear, grease, temperature).
+    #[serde(default = "one")]
+    pub coulomb_friction_scale: PerArm,
+    /// Scale on the shoulders' viscous damping.
+    #[serde(default = "one")]
+    pub viscous_damping_scale: PerArm,
+    /// Scale on the winding resistance: copper gains about +0.39 %/K, so a winding
+    /// 50 K above the datasheet's 25 °C is ×1.2.
+    #[serde(default = "one")]
+    pub winding_resistance_scale: PerArm,
+    /// Scale on the torque constant, which is also the back-EMF constant in SI (a
+    /// hot or aged magnet weakens both alike).
+    #[serde(default = "one")]
+    pub torque_constant_scale: PerArm,
+    /// Scale on the gearhead efficiency (the product must stay in (0, 1]).
+    #[serde(default = "one")]
+    pub gearhead_efficiency_scale: PerArm,
+    /// The drive's actual supply (V), e.g. a sagging battery; default: the URDF's.
+    #[serde(default)]
+    pub supply_voltage_v: Option<f64>,
+    /// Homing error: each encoder reads this many counts off (counts, may be fractional).
+    #[serde(default = "zero")]
+    pub encoder_offset_counts: PerArm,
+    /// Extra Gaussian encoder noise of the real sensor (counts, 1 sigma), on top of
+    /// `sensors.noise_counts`.
+    #[serde(default)]
+    pub encoder_noise_counts: f64,
+    /// Control samples between a measurement and the controller using it.
+    #[serde(default)]
+    pub measurement_delay_samples: usize,
+}
+
+fn one_f64() -> f64 {
+    1.0
+}
+
+impl Default for PlantSection {
+    fn default() -> Self {
+        PlantSection {
+            unknown_payload_kg: 0.0,
+            unknown_payload_offset_mm: [0.0; 3],
+            upper_arm_mass_scale: one(),
+            rod_mass_scale: 1.0,
+            platform_mass_scale: 1.0,
+            coulomb_friction_scale: one(),
+            viscous_damping_scale: one(),
+            winding_resistance_scale: one(),
+            torque_constant_scale: one(),
+            gearhead_efficiency_scale: one(),
+            supply_voltage_v: None,
+            encoder_offset_counts: zero(),
+            encoder_noise_counts: 0.0,
+            measurement_delay_samples: 0,
+        }
+    }
+}
+
+impl PlantSection {
+    /// True when the table deviates in nothing (it is then left out when written).
+    pub fn is_nominal(&self) -> bool {
+        *self == PlantSection::default()
+    }
+
+    /// Range checks; returns (key below `plant.`, reason) for the first bad value.
+    pub fn validate(&self) -> Result<(), (String, String)> {
+        let bad = |k: &str, r: String| Err((k.to_string(), r));
+        if !(self.unknown_payload_kg >= 0.0 && self.unknown_payload_kg.is_finite()) {
+            return bad("unknown_payload_kg", format!("{} must be a finite number >= 0", self.unknown_payload_kg));
+        }
+        if !self.unknown_payload_offset_mm.iter().all(|v| v.is_finite() && v.abs() <= 500.0) {
+            return bad("unknown_payload_offset_mm", "each component must be finite and within ±500 mm".into());
+        }
+        let scales = [
+            ("upper_arm_mass_scale", self.upper_arm_mass_scale.values()),
+            ("rod_mass_scale", [self.rod_mass_scale; 3]),
+            ("platform_mass_scale", [self.platform_mass_scale; 3]),
+            ("winding_resistance_scale", self.winding_resistance_scale.values()),
+            ("torque_constant_scale", self.torque_constant_scale.values()),
+            ("gearhead_efficiency_scale", self.gearhead_efficiency_scale.values()),
+        ];
+        for (k, v) in scales {
+            if let Some(x) = v.iter().find(|x| !(**x > 0.0 && x.is_finite())) {
+                return bad(k, format!("{x} must be a finite scale > 0"));
+            }
+        }
+        for (k, v) in [("coulomb_friction_scale", self.coulomb_friction_scale.values()), ("viscous_damping_scale", self.viscous_damping_scale.values())] {
+            if let Some(x) = v.iter().find(|x| !(**x >= 0.0 && x.is_finite())) {
+                return bad(k, format!("{x} must be a finite scale >= 0"));
+            }
+        }
+        if let Some(v) = self.supply_voltage_v {
+            if !(v > 0.0 && v.is_finite()) {
+                return bad("supply_voltage_v", format!("{v} must be > 0"));
+            }
+        }
+        if let Some(x) = self.encoder_offset_counts.values().iter().find(|x| !x.is_finite()) {
+            return bad("encoder_offset_counts", format!("{x} must be finite"));
+        }
+        if !(self.encoder_noise_counts >= 0.0 && self.encoder_noise_counts.is_finite()) {
+            return bad("encoder_noise_counts", format!("{} must be >= 0", self.encoder_noise_counts));
+        }
+        if self.measurement_delay_samples > 1000 {
+            return bad("measurement_delay_samples", format!("{} must be at most 1000", self.measurement_delay_samples));
+        }
+        Ok(())
+    }
+
+    /// Gearhead efficiency after the scale, checked against a nominal efficiency.
+    pub fn check_efficiency(&self, nominal: f64) -> Result<(), (String, String)> {
+        match self.gearhead_efficiency_scale.values().iter().find(|s| *s * nominal > 1.0) {
+            Some(s) => Err(("gearhead_efficiency_scale".into(), format!("{s} × the URDF's {nominal} exceeds an efficiency of 1"))),
+            None => Ok(()),
+        }
+    }
+}

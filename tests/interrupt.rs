@@ -1,0 +1,88 @@
+//! A user's interrupt: the binary is started on a long run, sent SIGINT (or SIGTERM)
+//! mid-run, and must finish its outputs: a Rerun recording with its footer, a CSV of
+//! the frames simulated so far, the results with `aborted`, and exit 130 (143).
+
+use std::io::BufReader;
+use std::path::{Path, PathBuf};
+use std::process::{Command, Stdio};
+use std::time::{Duration, Instant};
+
+fn root() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+}
+
+fn has_footer(path: &Path) -> bool {
+    let file = std::fs::File::open(path).unwrap();
+    futures::executor::block_on(re_log_encoding::read_rrd_footer(&file)).unwrap().is_some()
+}
+
+/// Every message of the recording decodes.
+fn decodes(path: &Path) -> usize {
+    let file = BufReader::new(std::fs::File::open(path).unwrap());
+    re_log_encoding::DecoderApp::decode_lazy(file).map(|m| m.expect("the recording decodes")).count()
+}
+
+/// Starts a 60 s paper step with CSV, recording and JSON, sends `signal` once the
+/// CSV rows are being produced (about a second in), and returns (exit code, JSON, dir).
+fn interrupted_run(signal: &str) -> (i32, serde_json::Value, tempfile::TempDir) {
+    let dir = tempfile::tempdir().unwrap();
+    let text = std::fs::read_to_string(root().join("scenarios/paper_step.toml")).unwrap().replace("duration_s = 3.0", "duration_s = 60.0");
+    let scenario = dir.path().join("long.toml");
+    std::fs::write(&scenario, text).unwrap();
+    let (csv, rrd) = (dir.path().join("long.csv"), dir.path().join("long.rrd"));
+    let child = Command::new(env!("CARGO_BIN_EXE_delta-twin"))
+        .args(["run", scenario.to_str().unwrap(), "--json", "--csv", csv.to_str().unwrap(), "--rerun", rrd.to_str().unwrap()])
+        .current_dir(root())
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    // the recording file appears once the run has started; give it a second of simulation
+    let started = Instant::now();
+    while !rrd.exists() && started.elapsed() < Duration::from_secs(30) {
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    std::thread::sleep(Duration::from_millis(1000));
+    let sent = Command::new("kill").args([signal, &child.id().to_string()]).status().unwrap();
+    assert!(sent.success());
+    let out = child.wait_with_output().unwrap();
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    let json = serde_json::from_str(&stdout).unwrap_or_else(|e| panic!("no JSON ({e}): {stdout}\n{}", String::from_utf8_lossy(&out.stderr)));
+    (out.status.code().unwrap_or(-1), json, dir)
+}
+
+#[test]
+fn sigint_finishes_the_recording_and_the_csv_and_exits_130() {
+    let (code, json, dir) = interrupted_run("-INT");
+    assert_eq!(code, 130);
+    let results = json["results"].as_array().unwrap();
+    assert_eq!(results.len(), 2);
+    let mut stopped_at = Vec::new();
+    for r in results {
+        let aborted = r["aborted"].as_str().unwrap_or_else(|| panic!("not marked aborted: {r}"));
+        let t: f64 = aborted.strip_prefix("interrupted by the user at t = ").and_then(|s| s.strip_suffix(" s")).unwrap().parse().unwrap();
+        assert!(t > 0.0 && t < 60.0, "stopped at {t} s");
+        stopped_at.push(t);
+    }
+    let rrd = dir.path().join("long.rrd");
+    assert!(has_footer(&rrd), "the recording has its footer");
+    assert!(decodes(&rrd) > 10);
+    // the CSV holds every frame up to the stop, at 200 Hz: one row per 5 ms per controller
+    let csv = std::fs::read_to_string(dir.path().join("long.csv")).unwrap();
+    let rows: Vec<&str> = csv.lines().skip(1).collect();
+    for (name, t_stop) in ["pid", "fuzzy_pid"].iter().zip(&stopped_at) {
+        let times: Vec<f64> = rows.iter().filter(|r| r.split(',').next() == Some(name)).map(|r| r.split(',').nth(1).unwrap().parse().unwrap()).collect();
+        let samples = (t_stop / 0.001).round() as usize;
+        let expected = samples / 5 + 1;
+        assert_eq!(times.len(), expected, "{name}: {} rows for a stop at {t_stop} s", times.len());
+        assert_eq!(times[0], 0.0);
+    }
+}
+
+#[test]
+fn sigterm_stops_the_same_way_with_exit_143() {
+    let (code, json, dir) = interrupted_run("-TERM");
+    assert_eq!(code, 143);
+    assert!(json["results"][0]["aborted"].as_str().unwrap().starts_with("interrupted by the user at t = "));
+    assert!(has_footer(&dir.path().join("long.rrd")));
+}

@@ -1,0 +1,156 @@
+//! `sweep`: the shipped robustness study end to end, results independent of the job
+//! count and of sharding, worst samples that `run` replays to the same metrics, bad
+//! study tables named by key, and the controller's model kept apart from the plant's.
+
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+fn root() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+}
+
+fn delta_twin(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_delta-twin")).args(args).current_dir(root()).output().unwrap()
+}
+
+fn ok_json(args: &[&str]) -> serde_json::Value {
+    let out = delta_twin(args);
+    assert!(out.status.success(), "{args:?}: {}", String::from_utf8_lossy(&out.stderr));
+    serde_json::from_slice(&out.stdout).unwrap_or_else(|e| panic!("{args:?}: no JSON ({e})"))
+}
+
+const STUDY: &str = "scenarios/robustness_disturbance.toml";
+
+/// samples.csv as rows of named fields.
+fn rows(csv: &Path) -> Vec<BTreeMap<String, String>> {
+    let text = std::fs::read_to_string(csv).unwrap();
+    let mut lines = text.lines();
+    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+    lines.map(|l| header.iter().map(|h| h.to_string()).zip(l.split(',').map(String::from)).collect()).collect()
+}
+
+#[test]
+fn the_shipped_study_runs_40_samples_and_writes_every_file() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().to_str().unwrap();
+    let v = ok_json(&["sweep", STUDY, "--samples", "40", "--jobs", "2", "--out", out, "--json"]);
+    assert_eq!(v["finished_samples"], 40);
+    assert_eq!(v["partial"], false);
+    for c in ["pid", "fuzzy_pid"] {
+        let rate = v["controllers"][c]["pass_rate"].as_f64().unwrap();
+        assert!((0.0..=1.0).contains(&rate));
+        assert_eq!(v["controllers"][c]["goal_pass_rates"].as_object().unwrap().len(), 9, "3 goals × 3 axes");
+    }
+    for f in ["samples.csv", "summary.json", "report.md", "boxplots.png", "boxplots.svg", "tornado_pid.png", "tornado_fuzzy_pid.svg", "worst_pid.toml", "worst_fuzzy_pid.toml"] {
+        assert!(dir.path().join(f).is_file(), "{f} written");
+    }
+    let rows = rows(&dir.path().join("samples.csv"));
+    assert_eq!(rows.len(), 80, "one row per sample and controller");
+    let summary: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(dir.path().join("summary.json")).unwrap()).unwrap();
+    let pid = &summary["controllers"]["pid"];
+    for k in ["mean", "sd", "min", "p5", "p50", "p95", "max"] {
+        assert!(pid["metrics"]["x.recovery_time_s"].get(k).is_some() || pid["metrics"]["x.peak_deviation_mm"].get(k).is_some(), "{k}");
+    }
+    assert!(pid["sensitivity"]["z.steady_state_error_mm"]["unknown_payload_kg"].is_number(), "Spearman ρ per metric and parameter");
+    assert!(pid["strongest"]["unknown_payload_kg"].is_number());
+    let md = std::fs::read_to_string(dir.path().join("report.md")).unwrap();
+    assert!(md.contains("## Pass rates") && md.contains("## Sensitivity") && md.contains("## Verdict"));
+
+    // the worst PID sample replays as a plain scenario with the same metrics, to the bit
+    let worst = pid["worst_sample"].as_u64().unwrap().to_string();
+    let row = rows.iter().find(|r| r["sample"] == worst && r["controller"] == "pid").unwrap();
+    let replay = ok_json(&["run", dir.path().join("worst_pid.toml").to_str().unwrap(), "--json"]);
+    let result = replay["results"].as_array().unwrap().iter().find(|r| r["controller"] == "pid").unwrap();
+    for (column, path) in [("x.recovery_time_s", ["physics_axes", "x", "recovery_time_s"]), ("z.steady_state_error_mm", ["physics_axes", "z", "steady_state_error_mm"]), ("fk.y.peak_deviation_mm", ["axes", "y", "peak_deviation_mm"])] {
+        let v = &result[path[0]][path[1]][path[2]];
+        let replayed = v.as_f64().map_or(String::new(), |x| format!("{x}"));
+        assert_eq!(row[column], replayed, "{column}");
+    }
+    assert_eq!(row["joint2.peak_current_a"], format!("{}", result["joints"][1]["peak_current_a"].as_f64().unwrap()));
+}
+
+#[test]
+fn results_do_not_depend_on_the_job_count_or_the_shards() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = |p: &str| dir.path().join(p).to_str().unwrap().to_string();
+    for (out, jobs) in [("one", "1"), ("two", "2")] {
+        ok_json(&["sweep", STUDY, "--samples", "6", "--seed", "9", "--jobs", jobs, "--out", &path(out), "--json"]);
+    }
+    let read = |p: &str| std::fs::read(dir.path().join(p)).unwrap();
+    assert_eq!(read("one/samples.csv"), read("two/samples.csv"), "samples.csv, --jobs 1 vs 2");
+    assert_eq!(read("one/summary.json"), read("two/summary.json"));
+    // three shards on one job each, then merged
+    for k in 0..3 {
+        ok_json(&["sweep", STUDY, "--samples", "6", "--seed", "9", "--jobs", "1", "--shard", &format!("{k}/3"), "--out", &path("shards"), "--json"]);
+    }
+    let merged = ok_json(&["sweep", "merge", &path("shards"), "--json"]);
+    assert_eq!(merged["finished_samples"], 6);
+    assert_eq!(read("one/samples.csv"), read("shards/samples.csv"), "merged samples.csv");
+    assert_eq!(read("one/summary.json"), read("shards/summary.json"), "merged summary.json");
+    // `--sample I` writes the same plant that the sweep ran
+    ok_json(&["sweep", STUDY, "--samples", "6", "--seed", "9", "--sample", "4", "--out", &path("one"), "--json"]);
+    let sample: toml::Table = toml::from_str(&std::fs::read_to_string(dir.path().join("one/sample_4.toml")).unwrap()).unwrap();
+    let row = rows(&dir.path().join("one/samples.csv")).into_iter().find(|r| r["sample"] == "4").unwrap();
+    let drawn: f64 = row["unknown_payload_kg"].parse().unwrap();
+    assert_eq!(sample["plant"]["unknown_payload_kg"].as_float(), Some(drawn));
+    assert!(sample.get("uncertainty").is_none());
+}
+
+#[test]
+fn an_incomplete_set_of_shards_merges_as_partial() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().to_str().unwrap();
+    ok_json(&["sweep", STUDY, "--samples", "4", "--shard", "1/2", "--out", out, "--json"]);
+    let merged = ok_json(&["sweep", "merge", out, "--json"]);
+    assert_eq!((merged["finished_samples"].as_u64(), merged["partial"].as_bool()), (Some(2), Some(true)));
+    assert!(std::fs::read_to_string(dir.path().join("report.md")).unwrap().contains("PARTIAL"));
+}
+
+/// (file under tests/fixtures/bad_study, text the message must contain)
+const BAD: &[(&str, &[&str])] = &[
+    ("uncertainty_lo_above_hi.toml", &["line 81", "uncertainty.unknown_payload_kg", "lo 1 > hi 0"]),
+    ("uncertainty_negative_sd.toml", &["uncertainty.torque_constant_scale", "sd -0.02 < 0"]),
+    ("uncertainty_unknown_key.toml", &["uncertainty.encoder_noise", "not a [plant] key"]),
+    ("uncertainty_scale_not_positive.toml", &["uncertainty.winding_resistance_scale", "scale > 0"]),
+    ("uncertainty_per_arm_on_shared_key.toml", &["uncertainty.supply_voltage_v", "per_arm"]),
+    ("uncertainty_two_distributions.toml", &["uncertainty.unknown_payload_kg", "exactly one"]),
+    ("goals_unknown_metric.toml", &["goals.settle_time_s", "not a metric"]),
+    ("goals_no_bound.toml", &["goals.settling_time_s", "at least one of"]),
+    ("plant_negative_payload.toml", &["line 81", "plant.unknown_payload_kg", ">= 0"]),
+    ("plant_zero_scale.toml", &["plant.rod_mass_scale", "scale > 0"]),
+    ("plant_unknown_key.toml", &["plant.friction_scale", "unknown field"]),
+    ("plant_efficiency_above_one.toml", &["plant.gearhead_efficiency_scale", "exceeds an efficiency of 1"]),
+];
+
+#[test]
+fn bad_study_tables_exit_2_naming_the_file_and_the_key() {
+    let dir = tempfile::tempdir().unwrap();
+    for (file, needles) in BAD {
+        let path = root().join("tests/fixtures/bad_study").join(file);
+        let out = delta_twin(&["sweep", path.to_str().unwrap(), "--samples", "2", "--out", dir.path().to_str().unwrap()]);
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{file}: {err}");
+        assert!(err.contains(file), "{file}: {err}");
+        for n in *needles {
+            assert!(err.contains(n), "{file}: `{err}` lacks `{n}`");
+        }
+    }
+    assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 0, "nothing written");
+    // `run` checks the [plant] table the same way
+    let out = delta_twin(&["run", root().join("tests/fixtures/bad_study/plant_zero_scale.toml").to_str().unwrap()]);
+    assert_eq!(out.status.code(), Some(2));
+}
+
+#[test]
+fn shard_auto_reads_slurm_and_kubernetes_variables() {
+    use delta_twin::study::sweep::Shard;
+    let env = |vars: &'static [(&'static str, &'static str)]| move |k: &str| vars.iter().find(|(n, _)| *n == k).map(|(_, v)| v.to_string());
+    let slurm = Shard::parse("auto", env(&[("SLURM_ARRAY_TASK_ID", "5"), ("SLURM_ARRAY_TASK_MIN", "1"), ("SLURM_ARRAY_TASK_COUNT", "8")])).unwrap();
+    assert_eq!((slurm.index, slurm.count), (4, 8));
+    let k8s = Shard::parse("auto", env(&[("JOB_COMPLETION_INDEX", "2"), ("JOB_COMPLETIONS", "3")])).unwrap();
+    assert_eq!((k8s.index, k8s.count), (2, 3));
+    assert!(Shard::parse("auto", env(&[])).is_err());
+    assert!(Shard::parse("3/3", env(&[])).is_err());
+    assert_eq!(Shard::parse("1/4", env(&[])).unwrap().samples(10).collect::<Vec<_>>(), [1, 5, 9]);
+}
