@@ -106,6 +106,11 @@ fn bench_reports_its_figures_and_takes_solver_overrides() {
     }
     assert_eq!(v["substeps"], 4);
     assert_eq!(v["pgs_iterations"], 8);
+    assert_eq!(v["merge_fixed_links"], true);
+    assert_eq!(v["stabilization_iterations"], 0);
+    // the baseline plant runs beside the default in the same bench, to the same accuracy class
+    assert!(v["baseline"]["real_time_factor"].as_f64().is_some_and(|x| x > 0.0));
+    assert!(v["baseline"]["max_closure_error_mm"].as_f64().is_some_and(|c| c > 0.0 && c <= 0.01));
     // accuracy is a real outcome of the default solver, unlike the timings
     let closure = v["max_closure_error_mm"].as_f64().unwrap();
     assert!(closure > 0.0 && closure <= 0.01, "closure {closure} mm");

@@ -86,3 +86,26 @@ fn sigterm_stops_the_same_way_with_exit_143() {
     assert!(json["results"][0]["aborted"].as_str().unwrap().starts_with("interrupted by the user at t = "));
     assert!(has_footer(&dir.path().join("long.rrd")));
 }
+
+#[test]
+fn sigint_during_a_sweep_keeps_the_finished_samples_marked_partial() {
+    let dir = tempfile::tempdir().unwrap();
+    let child = Command::new(env!("CARGO_BIN_EXE_delta-twin"))
+        .args(["sweep", "scenarios/robustness_disturbance.toml", "--samples", "200", "--jobs", "2", "--out", dir.path().to_str().unwrap(), "--json"])
+        .current_dir(root())
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    std::thread::sleep(Duration::from_millis(2500));
+    assert!(Command::new("kill").args(["-INT", &child.id().to_string()]).status().unwrap().success());
+    let out = child.wait_with_output().unwrap();
+    assert_eq!(out.status.code(), Some(130), "{}", String::from_utf8_lossy(&out.stderr));
+    let summary: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(dir.path().join("summary.json")).unwrap()).unwrap();
+    assert_eq!(summary["partial"], true);
+    let finished = summary["finished_samples"].as_u64().unwrap();
+    assert!(finished >= 1 && finished < 200, "{finished} samples finished");
+    let rows = std::fs::read_to_string(dir.path().join("samples.csv")).unwrap().lines().count() - 1;
+    assert_eq!(rows as u64, 2 * finished, "one row per finished sample and controller");
+    assert!(std::fs::read_to_string(dir.path().join("report.md")).unwrap().contains("PARTIAL"));
+}

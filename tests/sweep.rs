@@ -154,3 +154,33 @@ fn shard_auto_reads_slurm_and_kubernetes_variables() {
     assert!(Shard::parse("3/3", env(&[])).is_err());
     assert_eq!(Shard::parse("1/4", env(&[])).unwrap().samples(10).collect::<Vec<_>>(), [1, 5, 9]);
 }
+
+/// The batch engines' own variables drive `--shard auto`: three "Kubernetes" pods and a
+/// "Slurm" array that starts at 1 give the same files as one machine.
+#[test]
+fn shard_auto_under_kubernetes_and_slurm_variables_merges_to_the_unsharded_files() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = |p: &str| dir.path().join(p).to_str().unwrap().to_string();
+    ok_json(&["sweep", STUDY, "--samples", "3", "--seed", "5", "--out", &path("one"), "--json"]);
+    let shard = |out: &str, vars: &[(&str, String)]| {
+        let mut c = Command::new(env!("CARGO_BIN_EXE_delta-twin"));
+        c.args(["sweep", STUDY, "--samples", "3", "--seed", "5", "--jobs", "1", "--shard", "auto", "--out", &path(out), "--json"]).current_dir(root());
+        for (k, v) in vars {
+            c.env(k, v);
+        }
+        let o = c.output().unwrap();
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    };
+    for k in 0..3 {
+        shard("k8s", &[("JOB_COMPLETION_INDEX", k.to_string()), ("JOB_COMPLETIONS", "3".into())]);
+    }
+    for id in 1..=2 {
+        shard("slurm", &[("SLURM_ARRAY_TASK_ID", id.to_string()), ("SLURM_ARRAY_TASK_MIN", "1".into()), ("SLURM_ARRAY_TASK_COUNT", "2".into())]);
+    }
+    for d in ["k8s", "slurm"] {
+        ok_json(&["sweep", "merge", &path(d), "--json"]);
+        for f in ["samples.csv", "summary.json"] {
+            assert_eq!(std::fs::read(dir.path().join("one").join(f)).unwrap(), std::fs::read(dir.path().join(d).join(f)).unwrap(), "{d}: {f}");
+        }
+    }
+}

@@ -164,3 +164,22 @@ pub fn run_memory(duration_s: f64, json: bool) -> Result<()> {
     }
     Ok(())
 }
+
+/// `bench --sweep`: the shipped robustness study on one job and on every core.
+pub fn run_sweep(samples: usize, large: usize, json: bool) -> Result<()> {
+    if samples == 0 || large == 0 {
+        return Err(Error::Input("--sweep-samples and --sweep-large-samples must be at least 1".into()));
+    }
+    let file = default_scenario().with_file_name("robustness_disturbance.toml");
+    let b = super::bench_sweep::measure(&file, samples, large)?;
+    if json {
+        print_json(&serde_json::json!({ "sweep": b, "targets": { "speedup_min": 1.8, "non_physics_share_max": 0.10 } }));
+    } else {
+        println!("bench --sweep: {}", b.scenario);
+        for r in [&b.one_job, &b.all_cores, &b.large] {
+            println!("  {:>4} samples on {} jobs: {:>6.2} samples/s, {:>5.1} % outside the physics, peak RSS {:>6.1} MB", r.samples, r.jobs, r.samples_per_s, 100.0 * r.non_physics_share, r.peak_rss_mb);
+        }
+        println!("  speed-up on all cores: {:.2}x (target >= 1.8)", b.speedup);
+    }
+    Ok(())
+}

@@ -38,7 +38,7 @@ fn long_scenario(dir: &Path, duration_s: f64) -> Result<PathBuf> {
 }
 
 /// Runs this binary on `args` and returns its own peak RSS (MB) and exit code.
-fn child_peak(args: &[&str]) -> Result<(f64, i32)> {
+pub fn child_peak(args: &[&str]) -> Result<(f64, i32)> {
     let exe = std::env::current_exe().map_err(|e| Error::Runtime(e.to_string()))?;
     let child = Command::new(exe).args(args).stdout(Stdio::null()).stderr(Stdio::null()).spawn().map_err(|e| Error::Runtime(e.to_string()))?;
     let mut status = 0;

@@ -3,6 +3,7 @@
 
 pub mod bench;
 pub mod bench_memory;
+pub mod bench_sweep;
 pub mod fuzzy;
 pub mod kin;
 pub mod report;
@@ -70,6 +71,15 @@ pub enum Command {
         /// Simulated seconds of the --memory run.
         #[arg(long, default_value_t = 3600.0)]
         memory_duration_s: f64,
+        /// Measure a sweep's throughput on one job and on every core, and a large sweep's peak RSS, instead.
+        #[arg(long, conflicts_with = "memory")]
+        sweep: bool,
+        /// Samples of the --sweep throughput runs.
+        #[arg(long, default_value_t = 16)]
+        sweep_samples: usize,
+        /// Samples of the --sweep memory run.
+        #[arg(long, default_value_t = 200)]
+        sweep_large_samples: usize,
         #[arg(long)]
         json: bool,
         #[command(flatten)]
@@ -179,6 +189,7 @@ pub fn run(cli: Cli) -> Result<()> {
         }
         Some(Command::Report { out, json }) => report::run(out, json),
         Some(Command::Bench { memory: true, memory_duration_s, json, .. }) => bench::run_memory(memory_duration_s, json),
+        Some(Command::Bench { sweep: true, sweep_samples, sweep_large_samples, json, .. }) => bench::run_sweep(sweep_samples, sweep_large_samples, json),
         Some(Command::Bench { repeats, json, solver, .. }) => bench::run(repeats, json, &solver),
         Some(Command::Kin { op }) => kin::run(op),
         Some(Command::Sweep(args)) => sweep::run(args),

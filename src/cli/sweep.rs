@@ -168,7 +168,11 @@ pub fn run(args: SweepArgs) -> Result<()> {
         }
         return interrupted(outcome.partial);
     }
-    let written = outputs::write_all(&study, &spec, &outcome, &out)?;
+    let mut written = outputs::write_all(&study, &spec, &outcome, &out)?;
+    // timing varies between machines, so it stays out of summary.json
+    let timing_path = out.join("timing.json");
+    crate::telemetry::atomic::write_bytes(&timing_path, (serde_json::to_string_pretty(&t).unwrap_or_default() + "\n").as_bytes())?;
+    written.files.push(timing_path);
     print(&written.summary, &out, &written.files, Some(t), args.json);
     interrupted(outcome.partial)
 }

@@ -46,13 +46,13 @@ pub fn write_all(study: &Study, spec: &SweepSpec, outcome: &SweepOutcome, dir: &
     put("summary.json", json.as_bytes())?;
 
     // box plots of every goal column, the controllers side by side
-    let mut columns: Vec<(&String, Option<f64>)> = checks.iter().map(|c| (&c.column, c.goal.max.or(c.goal.min).or(c.goal.max_abs))).collect();
+    let mut columns: Vec<(&String, Vec<f64>)> = checks.iter().map(|c| (&c.column, [c.goal.max, c.goal.min, c.goal.max_abs, c.goal.max_abs.map(|b| -b)].into_iter().flatten().collect())).collect();
     columns.dedup_by(|a, b| a.0 == b.0);
     let panels: Vec<BoxPanel> = columns
         .iter()
-        .map(|(col, limit)| BoxPanel {
+        .map(|(col, limits)| BoxPanel {
             metric: col.to_string(),
-            limit: *limit,
+            limits: limits.clone(),
             groups: study
                 .scenario
                 .compare

@@ -14,8 +14,8 @@ const PALETTE: [RGBColor; 4] = [PID, FUZZY, RGBColor(44, 160, 44), RGBColor(148,
 /// One metric's values per controller.
 pub struct BoxPanel {
     pub metric: String,
-    /// The goal's bound, drawn as a line.
-    pub limit: Option<f64>,
+    /// The goal's bounds, drawn as dashed lines.
+    pub limits: Vec<f64>,
     pub groups: Vec<(String, Vec<f64>)>,
 }
 
@@ -51,7 +51,7 @@ impl Figure for Boxes<'_> {
         let cols = 3.min(self.panels.len()).max(1);
         let rows = self.panels.len().div_ceil(cols);
         for (panel, area) in self.panels.iter().zip(root.split_evenly((rows, cols)).iter()) {
-            let all = panel.groups.iter().flat_map(|g| g.1.iter().copied()).chain(panel.limit);
+            let all = panel.groups.iter().flat_map(|g| g.1.iter().copied()).chain(panel.limits.iter().copied());
             let (lo, hi) = all.fold((f64::MAX, f64::MIN), |(a, b), v| (a.min(v), b.max(v)));
             let (lo, hi) = if lo <= hi { (lo, hi) } else { (0.0, 1.0) };
             let pad = ((hi - lo) * 0.1).max(1e-9);
@@ -63,7 +63,8 @@ impl Figure for Boxes<'_> {
                 .y_label_area_size(60)
                 .build_cartesian_2d(-0.5..n - 0.5, lo - pad..hi + pad)
                 .map_err(e)?;
-            let names: Vec<String> = panel.groups.iter().map(|g| g.0.clone()).collect();
+            // the count matters: a metric that is null (never recovered) is not in the box
+            let names: Vec<String> = panel.groups.iter().map(|g| format!("{} (n = {})", g.0, g.1.len())).collect();
             chart
                 .configure_mesh()
                 .disable_x_mesh()
@@ -83,8 +84,8 @@ impl Figure for Boxes<'_> {
                 // outliers beyond the whiskers
                 chart.draw_series(values.iter().filter(|v| **v < w0 || **v > w1).map(|v| Circle::new((x, *v), 3, c.filled()))).map_err(e)?;
             }
-            if let Some(l) = panel.limit {
-                chart.draw_series(DashedLineSeries::new([(-0.5, l), (n - 0.5, l)], 6, 4, BLACK.stroke_width(1))).map_err(e)?;
+            for l in &panel.limits {
+                chart.draw_series(DashedLineSeries::new([(-0.5, *l), (n - 0.5, *l)], 6, 4, BLACK.stroke_width(1))).map_err(e)?;
             }
         }
         Ok(())
