@@ -10,6 +10,7 @@ pub mod report;
 pub mod run;
 pub mod summary;
 pub mod sweep;
+pub mod tune;
 pub mod validate;
 
 use clap::{Parser, Subcommand};
@@ -87,6 +88,8 @@ pub enum Command {
     },
     /// Monte Carlo robustness study: draw plants from `[uncertainty]`, judge by `[goals]`.
     Sweep(sweep::SweepArgs),
+    /// Tune one controller's parameters (CMA-ES) on a `[tuning]` cost with a fixed budget.
+    Tune(tune::TuneArgs),
     /// The fuzzy rule base: evaluate it or draw its control surfaces.
     Fuzzy {
         #[command(subcommand)]
@@ -193,6 +196,7 @@ pub fn run(cli: Cli) -> Result<()> {
         Some(Command::Bench { repeats, json, solver, .. }) => bench::run(repeats, json, &solver),
         Some(Command::Kin { op }) => kin::run(op),
         Some(Command::Sweep(args)) => sweep::run(args),
+        Some(Command::Tune(args)) => tune::run(args),
         Some(Command::Fuzzy { op }) => fuzzy::run(op),
         Some(Command::Model { common }) => summary::run(&common),
         Some(Command::Validate { common, points, solver }) => validate::run(&common, points, &solver),

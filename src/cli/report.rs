@@ -101,7 +101,7 @@ pub fn run(out: Option<PathBuf>, json: bool) -> Result<()> {
         ("fuzzy_pid".into(), FUZZY, path(frames(&sine, "fuzzy_pid"), |f| f.fk_position)),
     ])?;
 
-    let md = report_markdown(&step, &literal, &dist, &sine);
+    let md = report_markdown(&step, &literal, &dist, &sine) + &tuned_section(&PathBuf::from("out/tune"))?;
     let md_path = dir.join("report.md");
     write_bytes(&md_path, md.as_bytes())?;
     let files = ["fig5_step", "fig6_disturbance", "fig7_sine", "fig8_path3d"];
@@ -116,6 +116,30 @@ pub fn run(out: Option<PathBuf>, json: bool) -> Result<()> {
         println!("wrote {} and {} figures (PNG + SVG) in {}", md_path.display(), files.len(), dir.display());
     }
     Ok(())
+}
+
+/// "Tuned at equal budget": the shipped K0 beside each controller that `tune` left in
+/// `tuned/<controller>/best.toml` (the default output of `tune`).
+fn tuned_section(tuned: &std::path::Path) -> Result<String> {
+    use crate::study::tune_outputs::{comparison_markdown, read_best, row};
+    let found: Vec<(ControllerKind, toml::Table)> = [ControllerKind::Pid, ControllerKind::FuzzyPid].into_iter().filter_map(|k| read_best(&tuned.join(k.name())).map(|b| (k, b))).collect();
+    let mut s = String::from("\n## Tuned at equal budget\n\n");
+    if found.is_empty() {
+        let _ = writeln!(s, "No tuned controllers in `{}`: run `delta-twin tune scenarios/tune_paper.toml --controller pid` and `--controller fuzzy_pid` (same cost, same budget) to add them here.", tuned.display());
+        return Ok(s);
+    }
+    let budget = |k: ControllerKind| -> Option<u64> {
+        let v: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(tuned.join(k.name()).join("tune.json")).ok()?).ok()?;
+        v["budget"].as_u64()
+    };
+    let mut rows = vec![row("pid (shipped K0)", ControllerKind::Pid, None, None)?, row("fuzzy_pid (shipped K0)", ControllerKind::FuzzyPid, None, None)?];
+    for (k, best) in &found {
+        rows.push(row(&format!("{} (tuned, {} evaluations)", k.name(), budget(*k).map_or("?".into(), |b| b.to_string())), *k, Some(best), None)?);
+    }
+    let table = comparison_markdown(&rows, found.iter().filter_map(|(k, _)| budget(*k)).max().unwrap_or(0) as usize);
+    // the table's own title is this section's
+    s.push_str(table.split_once("\n\n").map_or(table.as_str(), |(_, rest)| rest));
+    Ok(s)
 }
 
 fn report_markdown(step: &Runs, literal: &Runs, dist: &Runs, sine: &Runs) -> String {

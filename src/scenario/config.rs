@@ -176,6 +176,9 @@ pub struct Scenario {
     /// For studies: the specification each run is judged against. `run` ignores it.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub goals: Option<super::study_tables::GoalsSection>,
+    /// For `tune`: the free parameters, the cost and the scenarios. `run` ignores it.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub tuning: Option<super::study_tables::TuningSection>,
     #[serde(default)]
     pub outputs: OutputSection,
     pub lamp: Option<LampSpec>,

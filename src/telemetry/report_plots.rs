@@ -59,17 +59,18 @@ fn bounds(panel: &Panel, x: (f64, f64)) -> (f64, f64) {
 
 struct Panels<'a> {
     title: &'a str,
+    x_label: &'a str,
     panels: &'a [Panel],
     x: (f64, f64),
 }
 
 impl Figure for Panels<'_> {
     fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> std::result::Result<(), String> {
-        draw_panels(root, self.title, self.panels, self.x)
+        draw_panels(root, self.title, self.x_label, self.panels, self.x)
     }
 }
 
-fn draw_panels<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, title: &str, panels: &[Panel], x: (f64, f64)) -> std::result::Result<(), String> {
+fn draw_panels<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, title: &str, x_label: &str, panels: &[Panel], x: (f64, f64)) -> std::result::Result<(), String> {
     let e = |err: DrawingAreaErrorKind<DB::ErrorType>| err.to_string();
     root.fill(&WHITE).map_err(e)?;
     let root = root.titled(title, ("sans-serif", 24)).map_err(e)?;
@@ -83,7 +84,7 @@ fn draw_panels<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, title: &str, p
             .y_label_area_size(70)
             .build_cartesian_2d(x.0..x.1, lo..hi)
             .map_err(e)?;
-        chart.configure_mesh().x_desc("time (s)").y_desc(panel.y_label.as_str()).label_style(("sans-serif", 13)).draw().map_err(e)?;
+        chart.configure_mesh().x_desc(x_label).y_desc(panel.y_label.as_str()).label_style(("sans-serif", 13)).draw().map_err(e)?;
         for s in &panel.series {
             let pts = s.points.iter().copied().filter(|p| p.0 >= x.0 && p.0 <= x.1);
             let style = s.color.stroke_width(2);
@@ -109,8 +110,13 @@ fn draw_panels<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, title: &str, p
 
 /// Stacked time-series panels sharing the time window `x`.
 pub fn time_series(dir: &Path, stem: &str, title: &str, panels: &[Panel], x: (f64, f64)) -> Result<()> {
+    xy_panels(dir, stem, title, "time (s)", panels, x)
+}
+
+/// Stacked panels over any shared x axis.
+pub fn xy_panels(dir: &Path, stem: &str, title: &str, x_label: &str, panels: &[Panel], x: (f64, f64)) -> Result<()> {
     let height = 60 + 260 * panels.len() as u32;
-    both(dir, stem, (1100, height), &Panels { title, panels, x })
+    both(dir, stem, (1100, height), &Panels { title, x_label, panels, x })
 }
 
 pub type Path3 = (String, RGBColor, Vec<(f64, f64, f64)>);

@@ -1,0 +1,96 @@
+//! `tune`: reproducible from its seed and independent of the job count, failed runs
+//! priced and never fatal, bad [tuning] tables named by key, and the shipped tune file
+//! giving a complete set of outputs.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+fn root() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+}
+
+fn delta_twin(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_delta-twin")).args(args).current_dir(root()).output().unwrap()
+}
+
+/// A quick tune file: the paper's step shortened to 1 s, tuning on itself.
+fn quick_tune(dir: &Path, search: &str) -> PathBuf {
+    let text = std::fs::read_to_string(root().join("scenarios/tune_paper.toml")).unwrap()
+        .replace("duration_s = 3.0", "duration_s = 1.0")
+        .replace("name = \"tune_paper\"", &format!("name = \"quick\"\nmodel = {:?}", root().join("models/delta.urdf")))
+        .replace("scenarios = [\"paper_step.toml\", \"paper_disturbance.toml\", \"paper_sine.toml\"]", "")
+        .replace("search_physics = { substeps = 2, pgs_iterations = 1 }", search);
+    let p = dir.join("quick.toml");
+    std::fs::write(&p, text).unwrap();
+    p
+}
+
+fn tune(file: &Path, controller: &str, out: &Path, extra: &[&str]) -> serde_json::Value {
+    let mut args = vec!["tune", file.to_str().unwrap(), "--controller", controller, "--out", out.to_str().unwrap(), "--json"];
+    args.extend_from_slice(extra);
+    let o = delta_twin(&args);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    serde_json::from_slice(&o.stdout).unwrap()
+}
+
+#[test]
+fn the_same_seed_gives_the_same_history_on_one_job_or_two() {
+    let dir = tempfile::tempdir().unwrap();
+    let file = quick_tune(dir.path(), "search_physics = { substeps = 2, pgs_iterations = 1 }");
+    let (a, b, c) = (dir.path().join("a/pid"), dir.path().join("b/pid"), dir.path().join("c/pid"));
+    tune(&file, "pid", &a, &["--budget", "16", "--jobs", "1"]);
+    tune(&file, "pid", &b, &["--budget", "16", "--jobs", "2"]);
+    tune(&file, "pid", &c, &["--budget", "16", "--jobs", "2", "--seed", "2"]);
+    let read = |d: &Path| std::fs::read_to_string(d.join("history.csv")).unwrap();
+    assert_eq!(read(&a), read(&b), "history.csv, --jobs 1 vs 2");
+    assert_ne!(read(&a), read(&c), "another seed searches elsewhere");
+    assert_eq!(read(&a).lines().count() - 1, 16);
+    for f in ["best.toml", "convergence.png", "convergence.svg", "comparison.md", "tune.json"] {
+        assert!(a.join(f).is_file(), "{f}");
+    }
+    // best.toml pastes into a scenario: the tuned sections parse over the shipped file
+    let best: toml::Table = toml::from_str(&std::fs::read_to_string(a.join("best.toml")).unwrap()).unwrap();
+    assert!(best["controller"]["pid"]["kp"].as_float().is_some());
+}
+
+#[test]
+fn a_run_the_watchdog_stops_is_priced_not_fatal() {
+    let dir = tempfile::tempdir().unwrap();
+    // one substep opens the loops past the watchdog's 1 mm within milliseconds
+    let file = quick_tune(dir.path(), "search_physics = { substeps = 1, pgs_iterations = 1 }");
+    let v = tune(&file, "pid", &dir.path().join("pid"), &["--budget", "8"]);
+    let history = std::fs::read_to_string(dir.path().join("pid/history.csv")).unwrap();
+    let costs: Vec<f64> = history.lines().skip(1).map(|l| l.rsplit(',').next().unwrap().parse().unwrap()).collect();
+    assert_eq!(costs.len(), 8);
+    assert!(costs.iter().all(|c| *c >= 1.0e6), "every search run failed and paid the penalty: {costs:?}");
+    // re-run at the scenario's own physics, the finalist is a real, finite cost
+    let final_cost = v["tune"]["best_final_cost"].as_f64().unwrap();
+    assert!(final_cost < 1.0e6 && final_cost > 0.0, "{final_cost}");
+}
+
+/// (file under tests/fixtures/bad_tune, controller, text the message must contain)
+const BAD: &[(&str, &str, &[&str])] = &[
+    ("bounds_reversed.toml", "pid", &["tuning.pid.kp", "lo < hi"]),
+    ("unknown_parameter.toml", "pid", &["tuning.pid.ke", "not a parameter of pid"]),
+    ("log_of_zero.toml", "fuzzy_pid", &["tuning.fuzzy_pid.dkd_scale", "log scale"]),
+    ("negative_weight.toml", "pid", &["tuning.cost.overshoot_weight", ">= 0"]),
+    ("bad_search_physics.toml", "pid", &["tuning.search_physics.substeps", "1..=64"]),
+    ("no_tuning.toml", "pid", &["key `tuning`", "[tuning]"]),
+];
+
+#[test]
+fn bad_tuning_tables_exit_2_naming_the_key() {
+    for (file, controller, needles) in BAD {
+        let path = root().join("tests/fixtures/bad_tune").join(file);
+        let o = delta_twin(&["tune", path.to_str().unwrap(), "--controller", controller, "--budget", "8", "--out", "/nonexistent/never"]);
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(2), "{file}: {err}");
+        assert!(err.contains(file), "{file}: {err}");
+        for n in *needles {
+            assert!(err.contains(n), "{file}: `{err}` lacks `{n}`");
+        }
+    }
+    let o = delta_twin(&["tune", "scenarios/tune_paper.toml", "--controller", "pid", "--budget", "0"]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("--budget"));
+}
