@@ -94,3 +94,21 @@ fn bad_tuning_tables_exit_2_naming_the_key() {
     assert_eq!(o.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&o.stderr).contains("--budget"));
 }
+
+#[test]
+fn report_adds_the_tuned_controllers_it_finds() {
+    let dir = tempfile::tempdir().unwrap();
+    let tuned = dir.path().join("out/tune/pid");
+    std::fs::create_dir_all(&tuned).unwrap();
+    std::fs::write(tuned.join("best.toml"), "[controller.pid]\nkp = 300.0\nki = 50.0\nkd = 10.0\nderivative_filter_s = 0.002\n").unwrap();
+    std::fs::write(tuned.join("tune.json"), "{\"budget\": 123}").unwrap();
+    let o = Command::new(env!("CARGO_BIN_EXE_delta-twin")).args(["report", "--out", "rep"]).current_dir(dir.path()).output().unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let md = std::fs::read_to_string(dir.path().join("rep/report.md")).unwrap();
+    let section = md.split("## Tuned at equal budget").nth(1).expect("the section");
+    assert!(section.contains("| pid (tuned, 123 evaluations) |"), "{section}");
+    assert!(section.contains("| fuzzy_pid (shipped K0) |"));
+    // the stiffer tuned PID rejects the load better than the shipped K0
+    let peak = |label: &str| -> f64 { section.lines().find(|l| l.starts_with(label)).unwrap().split('|').nth(5).unwrap().trim().parse().unwrap() };
+    assert!(peak("| pid (tuned") < peak("| pid (shipped"), "{section}");
+}

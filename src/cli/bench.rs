@@ -171,7 +171,7 @@ pub fn run_sweep(samples: usize, large: usize, json: bool) -> Result<()> {
         return Err(Error::Input("--sweep-samples and --sweep-large-samples must be at least 1".into()));
     }
     let file = default_scenario().with_file_name("robustness_disturbance.toml");
-    let b = super::bench_sweep::measure(&file, samples, large)?;
+    let b = super::bench_studies::measure(&file, samples, large)?;
     if json {
         print_json(&serde_json::json!({ "sweep": b, "targets": { "speedup_min": 1.8, "non_physics_share_max": 0.10 } }));
     } else {
@@ -180,6 +180,23 @@ pub fn run_sweep(samples: usize, large: usize, json: bool) -> Result<()> {
             println!("  {:>4} samples on {} jobs: {:>6.2} samples/s, {:>5.1} % outside the physics, peak RSS {:>6.1} MB", r.samples, r.jobs, r.samples_per_s, 100.0 * r.non_physics_share, r.peak_rss_mb);
         }
         println!("  speed-up on all cores: {:.2}x (target >= 1.8)", b.speedup);
+    }
+    Ok(())
+}
+
+/// `bench --tune`: how long the shipped tune takes for each controller.
+pub fn run_tune(budget: usize, json: bool) -> Result<()> {
+    if budget == 0 {
+        return Err(Error::Input("--tune-budget must be at least 1".into()));
+    }
+    let runs = super::bench_studies::measure_tune(budget)?;
+    if json {
+        print_json(&serde_json::json!({ "tune": runs, "targets": { "wall_s_max": 90.0 } }));
+    } else {
+        println!("bench --tune: scenarios/tune_paper.toml, budget {budget}");
+        for r in &runs {
+            println!("  {:<10} {:>6.1} s   peak RSS {:>5.1} MB   (target <= 90 s)", r.controller, r.wall_s, r.peak_rss_mb);
+        }
     }
     Ok(())
 }

@@ -3,7 +3,7 @@
 
 pub mod bench;
 pub mod bench_memory;
-pub mod bench_sweep;
+pub mod bench_studies;
 pub mod fuzzy;
 pub mod kin;
 pub mod report;
@@ -81,6 +81,12 @@ pub enum Command {
         /// Samples of the --sweep memory run.
         #[arg(long, default_value_t = 200)]
         sweep_large_samples: usize,
+        /// Time the shipped tune of each controller instead (target: 90 s each at budget 200).
+        #[arg(long, conflicts_with_all = ["memory", "sweep"])]
+        tune: bool,
+        /// Evaluations of the --tune runs.
+        #[arg(long, default_value_t = 200)]
+        tune_budget: usize,
         #[arg(long)]
         json: bool,
         #[command(flatten)]
@@ -193,6 +199,7 @@ pub fn run(cli: Cli) -> Result<()> {
         Some(Command::Report { out, json }) => report::run(out, json),
         Some(Command::Bench { memory: true, memory_duration_s, json, .. }) => bench::run_memory(memory_duration_s, json),
         Some(Command::Bench { sweep: true, sweep_samples, sweep_large_samples, json, .. }) => bench::run_sweep(sweep_samples, sweep_large_samples, json),
+        Some(Command::Bench { tune: true, tune_budget, json, .. }) => bench::run_tune(tune_budget, json),
         Some(Command::Bench { repeats, json, solver, .. }) => bench::run(repeats, json, &solver),
         Some(Command::Kin { op }) => kin::run(op),
         Some(Command::Sweep(args)) => sweep::run(args),

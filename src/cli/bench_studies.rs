@@ -1,7 +1,8 @@
-//! `delta-twin bench --sweep`: a sweep's throughput on one job and on every core, side
-//! by side in one sitting, the share of each run spent outside the physics, and the
-//! peak memory of a large sweep. Each sweep is a child process of this binary, so its
-//! wall time and peak RSS (`wait4`) are its own.
+//! `delta-twin bench --sweep` and `--tune`: a sweep's throughput on one job and on
+//! every core, side by side in one sitting, the share of each run spent outside the
+//! physics, and the peak memory of a large sweep; and the wall time of the shipped
+//! tune. Each is a child process of this binary, so its wall time and peak RSS
+//! (`wait4`) are its own.
 
 use serde::Serialize;
 use std::path::Path;
@@ -63,4 +64,29 @@ pub fn measure(file: &Path, samples: usize, large: usize) -> Result<SweepBench> 
         all_cores,
         large,
     })
+}
+
+#[derive(Debug, Serialize)]
+pub struct TuneRun {
+    pub controller: &'static str,
+    pub budget: usize,
+    pub wall_s: f64,
+    pub peak_rss_mb: f64,
+}
+
+/// `bench --tune`: the shipped tune of each controller at `budget`, each a child process.
+pub fn measure_tune(budget: usize) -> Result<Vec<TuneRun>> {
+    let dir = tempfile::tempdir().map_err(|e| Error::Runtime(e.to_string()))?;
+    let file = super::run::default_scenario().with_file_name("tune_paper.toml").display().to_string();
+    let mut out = Vec::new();
+    for controller in ["pid", "fuzzy_pid"] {
+        let (b, o) = (budget.to_string(), dir.path().join(controller).display().to_string());
+        let started = std::time::Instant::now();
+        let (peak, code) = child_peak(&["tune", &file, "--controller", controller, "--budget", &b, "--out", &o, "--json"])?;
+        if code != 0 {
+            return Err(Error::Runtime(format!("tune --controller {controller} exited with {code}")));
+        }
+        out.push(TuneRun { controller, budget, wall_s: started.elapsed().as_secs_f64(), peak_rss_mb: peak });
+    }
+    Ok(out)
 }
