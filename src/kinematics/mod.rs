@@ -1,6 +1,7 @@
 //! Analytic kinematics of the Delta: pure functions, no physics.
 
 pub mod delta;
+pub mod dynamics;
 pub mod paper_equations;
 pub mod statics;
 pub mod workspace;
