@@ -4,10 +4,12 @@ pub mod feedforward;
 pub mod fuzzy;
 pub mod fuzzy_pid;
 pub mod pid;
+pub mod torque_feedforward;
 
 pub use feedforward::VoltageFeedforward;
 pub use fuzzy_pid::{FuzzyPid, FuzzyPidConfig};
 pub use pid::{AntiWindup, Pid, PidConfig, PidGains, PidTerms};
+pub use torque_feedforward::{FeedforwardModel, TorqueFeedforward};
 
 /// A per-joint controller of either kind, behind one interface for the loop.
 #[derive(Debug, Clone)]

@@ -11,7 +11,7 @@ use super::plant::PlantSection;
 use super::toml_error;
 use super::trajectory::TrajectorySpec;
 use crate::control::fuzzy::FuzzyConfig;
-use crate::control::AntiWindup;
+use crate::control::{AntiWindup, FeedforwardModel};
 use crate::error::{Error, Result};
 use crate::plant::PhysicsConfig;
 
@@ -46,13 +46,31 @@ pub enum LoopMode {
 #[serde(deny_unknown_fields, default)]
 pub struct ControlSection {
     pub rate_hz: f64,
-    /// Model-based voltage feedforward (gravity, reflected inertia, back-EMF).
-    pub feedforward: bool,
+    /// Model-based feedforward: "statics" (gravity, reflected inertia, friction,
+    /// back-EMF), "dynamics" (computed torque from the closed-form dynamics), or "none";
+    /// `true`/`false` mean "statics"/"none".
+    #[serde(deserialize_with = "feedforward_model")]
+    pub feedforward: FeedforwardModel,
+}
+
+/// `feedforward` as a model name, or the older true/false.
+fn feedforward_model<'de, D: serde::Deserializer<'de>>(d: D) -> std::result::Result<FeedforwardModel, D::Error> {
+    #[derive(Deserialize)]
+    #[serde(untagged)]
+    enum Written {
+        Flag(bool),
+        Model(FeedforwardModel),
+    }
+    Ok(match Written::deserialize(d).map_err(|_| serde::de::Error::custom("expected \"statics\", \"dynamics\", \"none\", true or false"))? {
+        Written::Flag(true) => FeedforwardModel::Statics,
+        Written::Flag(false) => FeedforwardModel::None,
+        Written::Model(m) => m,
+    })
 }
 
 impl Default for ControlSection {
     fn default() -> Self {
-        ControlSection { rate_hz: 1000.0, feedforward: true }
+        ControlSection { rate_hz: 1000.0, feedforward: FeedforwardModel::Statics }
     }
 }
 

@@ -15,7 +15,7 @@ use super::measurement_delay::MeasurementDelay;
 use super::true_plant::TruePlant;
 use super::watchdog::Watchdog;
 use crate::actuator::{DcMotor, MotorOutput};
-use crate::control::{ControlSample, FuzzyPid, FuzzyPidConfig, JointController, Pid, PidConfig, PidGains, VoltageFeedforward};
+use crate::control::{ControlSample, FeedforwardModel, FuzzyPid, FuzzyPidConfig, JointController, Pid, PidConfig, PidGains, TorqueFeedforward, VoltageFeedforward};
 use crate::error::{Error, Result};
 use crate::kinematics::statics;
 use crate::model::DeltaModel;
@@ -151,10 +151,8 @@ pub fn run(model: &DeltaModel, s: &Scenario, kind: ControllerKind, observer: &mu
     let reference = JointReference::new(kin);
     let watchdog = Watchdog::new(model, s.outputs.max_closure_mm * 1e-3);
     let lamp = s.lamp.as_ref().map(|l: &LampSpec| LampClearance::new(model, l));
-    let friction: Vec<_> = model.geometry.arms.iter().map(|a| match &model.mechanism.joints[a.shoulder_joint].kind {
-        crate::model::mechanism::JointKind::Revolute { friction, .. } => *friction,
-        _ => Default::default(),
-    }).collect();
+    // the controller's model of the torques a reference needs: the nominal model and the known payload
+    let torque_ff = TorqueFeedforward::new(model, s.control.feedforward, s.payload_kg);
 
     // start at rest at home: the motors carry the true plant's static holding torque
     let home_theta = io.theta(&plant);
@@ -162,7 +160,7 @@ pub fn run(model: &DeltaModel, s: &Scenario, kind: ControllerKind, observer: &mu
     for i in 0..3 {
         let current = hold[i] / truth.actuators[i].joint_torque_per_amp();
         motors[i].set_current(current);
-        if !s.control.feedforward {
+        if s.control.feedforward == FeedforwardModel::None {
             ctrl[i].pid_mut().set_integral(motors[i].steady_voltage(current, 0.0));
         }
     }
@@ -208,12 +206,9 @@ pub fn run(model: &DeltaModel, s: &Scenario, kind: ControllerKind, observer: &mu
                 }
             }
         }
-        if s.control.feedforward {
-            let tau_g = statics::holding_torques(kin, &model.masses, &jr.theta, s.payload_kg, Vector3::zeros()).unwrap_or([0.0; 3]);
+        if let Some(tau_ff) = torque_ff.torque(&jr.theta, &jr.rate, &jr.acceleration) {
             for i in 0..3 {
-                // gravity, the rotor's reflected inertia, and the joint friction to overcome
-                let tau_ff = tau_g[i] + specs[i].reflected_inertia_kg_m2() * jr.acceleration[i] - friction[i].torque_nm(jr.rate[i]);
-                voltage[i] += feedforward[i].voltage(tau_ff, jr.rate[i]);
+                voltage[i] += feedforward[i].voltage(tau_ff[i], jr.rate[i]);
             }
         }
         let (dist_tau, dist_force) = disturbance::sample(&s.disturbances, t);

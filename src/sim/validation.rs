@@ -7,6 +7,9 @@
 //! (c) statics: the servo's steady torques vs Jᵀ·(platform weight) + arm weights,
 //!     with a payload on the platform.
 //! (d) dynamics: the largest closure residual over a fast point-to-point move.
+//! (e) the closed-form dynamics (Codourey's model) against the physics on the paper
+//!     step's minimum-jerk version: the inverse dynamics against the torques the stiff
+//!     servo needs, the same torques open loop, and the forward dynamics' state gap.
 
 use nalgebra::Vector3;
 use serde::Serialize;
@@ -49,7 +52,106 @@ pub struct ValidationReport {
     pub dynamics_move: String,
     pub steps: u64,
     pub steps_per_second: f64,
+    pub dynamics: DynamicsValidation,
     pub pass: bool,
+}
+
+/// The closed-form dynamics against the physics. Its one approximation is Codourey's:
+/// the rods' rotational inertia is left out and their mass split between the ends.
+#[derive(Debug, Clone, Serialize)]
+pub struct DynamicsValidation {
+    pub trajectory: String,
+    /// RMS of (servo torque − inverse dynamics) over RMS of the servo torque.
+    pub inverse_rms_rel_error: f64,
+    pub required_torque_rms_nm: f64,
+    /// The inverse-dynamics torques applied open loop to the physics from rest at home:
+    /// the platform's distance from the reference after 0.2 s (mm).
+    pub open_loop_error_mm_at_0_2_s: f64,
+    /// The same torques into the forward dynamics (RK4 at the physics dt) and into the
+    /// physics: the platform gap after 50, 100 and 300 ms (mm).
+    pub forward_gap_mm: std::collections::BTreeMap<String, f64>,
+}
+
+pub const INVERSE_DYNAMICS_TARGET_REL: f64 = 0.05;
+
+/// (e): the paper step's target reached along a minimum-jerk path in `move_s`.
+fn validate_dynamics(model: &DeltaModel, physics: &PhysicsConfig) -> DynamicsValidation {
+    use crate::control::{FeedforwardModel, TorqueFeedforward};
+    use crate::kinematics::dynamics::DeltaDynamics;
+    use crate::scenario::trajectory::{MinJerkSpec, TrajectorySpec};
+    let move_s = 0.4;
+    let traj = TrajectorySpec::MinJerk(MinJerkSpec { target_mm: [200.0, 150.0, -100.0], start_s: 0.0, duration_s: move_s });
+    let kin = &model.kinematics;
+    let reference = super::joint_reference::JointReference::new(kin);
+    let at = |t: f64| reference.at(&traj, t).expect("the paper's target is reachable");
+    // the model torque: computed torque plus the friction the URDF declares
+    let ff = TorqueFeedforward::new(model, FeedforwardModel::Dynamics, 0.0);
+    let model_torque = |t: f64| {
+        let r = at(t);
+        ff.torque(&r.theta, &r.rate, &r.acceleration).expect("dynamics feedforward is on")
+    };
+    let dt = physics.dt_s;
+    let n = ((move_s + 0.1) / dt).round() as usize;
+
+    // (e1) what the physics needs: the stiff servo along the reference, settled at home
+    // first (its integrators preloaded with the hold), then the move
+    let mut rig = ServoRig::new(model, physics, 0.0);
+    let home = at(0.0);
+    let hold = model_torque(0.0);
+    (0..3).for_each(|i| rig.servo[i].set_integral(hold[i]));
+    for _ in 0..((0.2 / dt).round() as usize) {
+        rig.step(home.theta, home.rate);
+    }
+    let (mut diff2, mut need2) = (0.0, 0.0);
+    for k in 0..n {
+        let t = k as f64 * dt;
+        let r = at(t);
+        let servo = rig.step(r.theta, r.rate);
+        // the servo's torque acts over [t, t + dt]: compare at the step's midpoint
+        let m = model_torque(t + dt / 2.0);
+        for i in 0..3 {
+            diff2 += (servo[i] - m[i]).powi(2);
+            need2 += servo[i].powi(2);
+        }
+    }
+
+    // (e2, e3) the model torque open loop, into the physics and into the forward dynamics
+    let (mut plant, io) = DeltaIo::build_plant(model, physics, 0.0, true);
+    let reflected = [0, 1, 2].map(|i| model.mechanism.actuators[i].reflected_inertia_kg_m2());
+    let dynamics = DeltaDynamics::new(model, reflected, 0.0);
+    let friction = [0, 1, 2].map(|i| match &model.mechanism.joints[model.geometry.arms[i].shoulder_joint].kind {
+        crate::model::mechanism::JointKind::Revolute { friction, .. } => *friction,
+        _ => Default::default(),
+    });
+    let (mut theta, mut rate) = (io.theta(&plant), [0.0; 3]);
+    let mut gaps = std::collections::BTreeMap::new();
+    let mut open_loop = 0.0;
+    for k in 0..((0.3 / dt).round() as usize) {
+        let t = k as f64 * dt;
+        let tau = model_torque(t);
+        io.set_torques(&mut plant, tau);
+        plant.step();
+        let with_friction = |_: &[f64; 3], w: &[f64; 3]| [0, 1, 2].map(|i| tau[i] + friction[i].torque_nm(w[i]));
+        (theta, rate) = dynamics.rk4(&theta, &rate, dt, &with_friction).unwrap_or((theta, rate));
+        let t_next = (k + 1) as f64 * dt;
+        let physics_p = io.platform_position(&plant);
+        if (t_next - 0.2).abs() < dt / 2.0 {
+            open_loop = (physics_p - kin.work_to_base(traj.sample(t_next).position)).norm() * 1e3;
+        }
+        for mark in [0.05, 0.1, 0.3] {
+            if (t_next - mark).abs() < dt / 2.0 {
+                let analytic = kin.fk(&theta).map_or(f64::NAN, |p| (p - physics_p).norm() * 1e3);
+                gaps.insert(format!("{:.0}_ms", mark * 1e3), analytic);
+            }
+        }
+    }
+    DynamicsValidation {
+        trajectory: format!("home → (200, 150, −100) mm (work frame), minimum jerk in {move_s} s"),
+        inverse_rms_rel_error: (diff2 / need2).sqrt(),
+        required_torque_rms_nm: (need2 / (3 * n) as f64).sqrt(),
+        open_loop_error_mm_at_0_2_s: open_loop,
+        forward_gap_mm: gaps,
+    }
 }
 
 #[derive(Debug, Clone)]
@@ -188,6 +290,7 @@ pub fn validate(model: &DeltaModel, cfg: &ValidationConfig) -> ValidationReport 
     }
     let closure_max = rig.max_closure_m;
     steps += rig.steps;
+    let dynamics = validate_dynamics(model, &cfg.physics);
     let elapsed = started.elapsed().as_secs_f64();
 
     let checks = std::collections::BTreeMap::from([
@@ -195,6 +298,7 @@ pub fn validate(model: &DeltaModel, cfg: &ValidationConfig) -> ValidationReport 
         ("ik_max_error_mm".to_string(), Check::at_most(ik_max * 1e3, IK_TARGET_MM)),
         ("statics_max_rel_error".to_string(), Check::at_most(statics_max, STATICS_TARGET_REL)),
         ("max_closure_error_mm".to_string(), Check::at_most(closure_max * 1e3, CLOSURE_TARGET_MM)),
+        ("inverse_dynamics_rms_rel_error".to_string(), Check::at_most(dynamics.inverse_rms_rel_error, INVERSE_DYNAMICS_TARGET_REL)),
     ]);
     let pass = checks.values().all(|c| c.pass) && fk_poses >= 50 && ik_points >= 50;
     ValidationReport {
@@ -209,6 +313,7 @@ pub fn validate(model: &DeltaModel, cfg: &ValidationConfig) -> ValidationReport 
         dynamics_move: "home → (150, 100, −100) → (−150, −100, 100) → home mm (work frame), 0.25 s min-jerk legs".into(),
         steps,
         steps_per_second: steps as f64 / elapsed,
+        dynamics,
         pass,
     }
 }
