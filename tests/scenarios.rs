@@ -50,7 +50,7 @@ fn paper_step_goal_figures() {
         assert!(f.overshoot_pct.unwrap() <= 2.0, "{a}: overshoot {:?}", f.overshoot_pct);
         assert!(f.steady_state_error_mm.unwrap().abs() <= 0.1, "{a}: sse {:?}", f.steady_state_error_mm);
     }
-    assert!(r.max_closure_error_mm < 0.05);
+    assert!(r.max_closure_error_mm.unwrap() < 0.05);
 }
 
 #[test]

@@ -17,6 +17,7 @@ pub struct BenchReport {
     pub dt_s: f64,
     pub substeps: usize,
     pub pgs_iterations: usize,
+    pub engine: crate::plant::Engine,
     pub merge_fixed_links: bool,
     pub stabilization_iterations: usize,
     pub repeats: usize,
@@ -24,7 +25,8 @@ pub struct BenchReport {
     pub real_time_factor: f64,
     pub real_time_factor_rerun: f64,
     pub rerun_speed_ratio: f64,
-    pub max_closure_error_mm: f64,
+    /// None on the analytic engine (no loops to close).
+    pub max_closure_error_mm: Option<f64>,
     /// Share of each step's wall time spent outside the physics step (rerun off).
     pub non_physics_share: f64,
     /// The same run on the plant before the speed work: `merge_fixed_links = false`,
@@ -69,7 +71,7 @@ fn once(scenario: &Scenario, target: Option<&RerunTarget>) -> Result<Timing> {
         wall_s: r.wall_s,
         physics_wall_s: r.physics_wall_s,
         steps: r.physics_steps,
-        closure_mm: runs.report.max_closure_error_mm,
+        closure_mm: runs.report.max_closure_error_mm.unwrap_or(f64::NAN),
     })
 }
 
@@ -86,6 +88,7 @@ pub fn run(repeats: usize, json: bool, solver: &SolverArgs) -> Result<()> {
     let dir = tempfile::tempdir().map_err(|e| Error::Runtime(e.to_string()))?;
     let rrd = RerunTarget::Save(dir.path().join("bench.rrd"));
     let mut baseline_scenario = scenario.clone();
+    baseline_scenario.physics.engine = crate::plant::Engine::Rapier;
     baseline_scenario.physics.merge_fixed_links = false;
     baseline_scenario.physics.stabilization_iterations = 1;
     baseline_scenario.physics.warmstart = true;
@@ -106,6 +109,7 @@ pub fn run(repeats: usize, json: bool, solver: &SolverArgs) -> Result<()> {
         dt_s: physics.dt_s,
         substeps: physics.substeps,
         pgs_iterations: physics.pgs_iterations,
+        engine: physics.engine,
         merge_fixed_links: physics.merge_fixed_links,
         stabilization_iterations: physics.stabilization_iterations,
         repeats,
@@ -113,7 +117,7 @@ pub fn run(repeats: usize, json: bool, solver: &SolverArgs) -> Result<()> {
         real_time_factor: rtf,
         real_time_factor_rerun: rtf_rerun,
         rerun_speed_ratio: rtf_rerun / rtf,
-        max_closure_error_mm: closure(&off),
+        max_closure_error_mm: (physics.engine == crate::plant::Engine::Rapier).then(|| closure(&off)),
         non_physics_share: non_physics,
         baseline: Baseline { steps_per_second: sps_base, real_time_factor: rtf_base, max_closure_error_mm: closure(&base), speedup: rtf / rtf_base },
         targets: Targets { real_time_factor_min: 50.0, max_closure_error_mm_max: 0.01, non_physics_share_max: 0.10, rerun_speed_ratio_min: 0.75 },
@@ -133,7 +137,7 @@ pub fn run(repeats: usize, json: bool, solver: &SolverArgs) -> Result<()> {
         println!("  steps_per_second        {:>10.0}", report.steps_per_second);
         println!("  real_time_factor        {:>10.2}   (target >= 50)", report.real_time_factor);
         println!("  real_time_factor_rerun  {:>10.2}   ({:.0} % of rerun off; target >= 75 %)", report.real_time_factor_rerun, 100.0 * report.rerun_speed_ratio);
-        println!("  max_closure_error_mm    {:>10.5}   (target <= 0.01)", report.max_closure_error_mm);
+        println!("  max_closure_error_mm    {:>10}   (target <= 0.01)", report.max_closure_error_mm.map_or("-".into(), |c| format!("{c:.5}")));
         println!("  non_physics_share       {:>10.3}   (target <= 0.10)", report.non_physics_share);
         let b = &report.baseline;
         println!("  baseline (no merge, 1 stabilization iteration, warm start on), same sitting:");

@@ -142,6 +142,9 @@ pub struct SolverArgs {
     /// Warm-start the joint impulses (default false: inert in rapier 0.36).
     #[arg(long, value_name = "BOOL")]
     pub warmstart: Option<bool>,
+    /// The mechanism's simulator: rapier (the truth) or the analytic surrogate.
+    #[arg(long, value_enum)]
+    pub engine: Option<crate::plant::Engine>,
 }
 
 impl SolverArgs {
@@ -154,6 +157,7 @@ impl SolverArgs {
         p.merge_fixed_links = self.merge_fixed_links.unwrap_or(p.merge_fixed_links);
         p.stabilization_iterations = self.stabilization_iterations.unwrap_or(p.stabilization_iterations);
         p.warmstart = self.warmstart.unwrap_or(p.warmstart);
+        p.engine = self.engine.unwrap_or(p.engine);
         p.validate().map_err(|(k, r)| crate::error::Error::Input(format!("--{}: {r}", k.replace('_', "-"))))?;
         Ok(p)
     }

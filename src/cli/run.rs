@@ -10,7 +10,7 @@ use super::print_json;
 use crate::error::{Error, Result};
 use crate::metrics::{self, MetricsRecorder, RunMetrics};
 use crate::model::DeltaModel;
-use crate::plant::MechanismPlant;
+use crate::sim::DeltaPlant;
 use crate::scenario::config::same_file;
 use crate::scenario::{ControllerKind, Scenario};
 use crate::sim::{self, closed_loop, interrupt, Fanout, Frame, Observer};
@@ -42,7 +42,8 @@ pub struct RunReport {
     pub results: Vec<ControllerResult>,
     /// Simulated seconds of all controllers per wall-clock second (they run in parallel).
     pub real_time_factor: f64,
-    pub max_closure_error_mm: f64,
+    /// None when every run was on the analytic surrogate.
+    pub max_closure_error_mm: Option<f64>,
 }
 
 impl RunReport {
@@ -69,7 +70,7 @@ struct Progress {
 }
 
 impl Observer for Progress {
-    fn observe(&mut self, _: &DeltaModel, _: &MechanismPlant, frame: &Frame) {
+    fn observe(&mut self, _: &DeltaModel, _: &DeltaPlant, frame: &Frame) {
         self.count += 1;
         if self.count % 50 == 0 {
             self.bar.set_position((frame.t * 1000.0) as u64);
@@ -143,11 +144,14 @@ pub fn execute_scenario(mut scenario: Scenario, options: &RunOptions) -> Result<
     let mut frames_out = Vec::new();
     let mut csv_parts = Vec::new();
     let elapsed_s = started.elapsed().as_secs_f64();
-    let (mut sim_s, mut closure) = (0.0, 0.0f64);
+    let (mut sim_s, mut closure) = (0.0, None::<f64>);
     for outcome in outcomes {
         let run = outcome?;
         sim_s += run.result.simulated_s;
-        closure = closure.max(run.result.metrics.max_closure_error_mm);
+        closure = match (closure, run.result.metrics.max_closure_error_mm) {
+            (Some(a), Some(b)) => Some(a.max(b)),
+            (a, b) => a.or(b),
+        };
         frames_out.push((run.result.controller, run.frames));
         csv_parts.extend(run.csv);
         results.push(run.result);
@@ -240,7 +244,7 @@ fn run_controller(
 struct LastTime(f64);
 
 impl Observer for LastTime {
-    fn observe(&mut self, _: &DeltaModel, _: &MechanismPlant, frame: &Frame) {
+    fn observe(&mut self, _: &DeltaModel, _: &DeltaPlant, frame: &Frame) {
         self.0 = frame.t;
     }
 }
@@ -325,7 +329,7 @@ pub fn print_table(r: &RunReport) {
         println!();
     }
     print!("{:<28}", "max_closure_error_mm");
-    r.results.iter().for_each(|c| print!("{:>14}", fmt(Some(c.metrics.max_closure_error_mm))));
+    r.results.iter().for_each(|c| print!("{:>14}", fmt(c.metrics.max_closure_error_mm)));
     println!();
     if r.results.iter().any(|c| c.metrics.min_clearance_mm.is_some()) {
         print!("{:<28}", "min_clearance_mm");

@@ -39,6 +39,9 @@ pub struct SweepArgs {
     /// and write shard_K_of_N.jsonl; `sweep merge DIR` makes the study's files from them.
     #[arg(long, value_name = "K/N|auto")]
     pub shard: Option<String>,
+    /// Run the samples on the analytic surrogate instead of the file's engine (for search).
+    #[arg(long, value_enum)]
+    pub engine: Option<crate::plant::Engine>,
     /// Write sample I as a plain scenario (sample_I.toml in the output folder) and stop.
     #[arg(long, value_name = "I")]
     pub sample: Option<usize>,
@@ -133,7 +136,10 @@ pub fn run(args: SweepArgs) -> Result<()> {
     if args.samples == 0 {
         return Err(Error::Input("--samples must be at least 1".into()));
     }
-    let study = Study::load(&file)?;
+    let mut study = Study::load(&file)?;
+    if let Some(e) = args.engine {
+        study.scenario.physics.engine = e;
+    }
     let spec = SweepSpec { file: file.canonicalize().unwrap_or(file.clone()), seed: args.seed, samples: args.samples, method: args.method };
     let out = args.out.unwrap_or_else(|| PathBuf::from("out/sweep").join(study.scenario.display_name()));
     if let Some(i) = args.sample {

@@ -33,6 +33,10 @@ pub struct TuneArgs {
     /// Output folder (default: out/tune/<controller>).
     #[arg(long, value_name = "DIR")]
     pub out: Option<PathBuf>,
+    /// Search on this engine (e.g. the analytic surrogate); the finalists are re-run on the
+    /// scenarios' own engine and physics, and both costs reported.
+    #[arg(long, value_enum)]
+    pub engine: Option<crate::plant::Engine>,
     /// Also write the tune file with the tuned values as tuned_<controller>.toml.
     #[arg(long)]
     pub write: bool,
@@ -58,7 +62,8 @@ pub fn run(args: TuneArgs) -> Result<()> {
         return Err(Error::Input("--budget must be at least 1 evaluation".into()));
     }
     let jobs = args.jobs.unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get())).max(1);
-    let t = Tuning::load(&args.file, args.controller, args.robust, args.seed)?;
+    let mut t = Tuning::load(&args.file, args.controller, args.robust, args.seed)?;
+    t.search_engine = args.engine;
     let out = args.out.unwrap_or_else(|| PathBuf::from("out/tune").join(args.controller.name()));
     std::fs::create_dir_all(&out).map_err(|e| Error::Write { file: out.clone(), reason: e.to_string() })?;
     let start = t.space.unit_of(&t.base);

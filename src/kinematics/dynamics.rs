@@ -106,14 +106,14 @@ impl DeltaDynamics {
         let a = Vector3::from(*acc);
         let p_acc = m.jacobian * a + m.bias_acceleration;
         let inertial = Vector3::from(self.arm_inertia).component_mul(&a) + self.platform_mass_kg() * m.jacobian.transpose() * p_acc;
-        let g = self.gravity(theta)?;
+        let g = statics::holding_torques_with(&self.kinematics, &self.masses, theta, &m.jacobian, self.payload_kg, Vector3::zeros());
         Some([0, 1, 2].map(|i| inertial[i] + g[i]))
     }
 
     /// Forward dynamics: θ̈ under shoulder torques τ at (θ, θ̇).
     pub fn forward(&self, theta: &[f64; 3], rate: &[f64; 3], tau: &[f64; 3]) -> Option<[f64; 3]> {
         let m = self.motion(theta, rate)?;
-        let g = self.gravity(theta)?;
+        let g = statics::holding_torques_with(&self.kinematics, &self.masses, theta, &m.jacobian, self.payload_kg, Vector3::zeros());
         let mass = Matrix3::from_diagonal(&Vector3::from(self.arm_inertia)) + self.platform_mass_kg() * m.jacobian.transpose() * m.jacobian;
         let rhs = Vector3::from(*tau) - Vector3::from(g) - self.platform_mass_kg() * m.jacobian.transpose() * m.bias_acceleration;
         let acc = mass.cholesky()?.solve(&rhs);

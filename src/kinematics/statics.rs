@@ -20,6 +20,18 @@ pub fn holding_torques(
 ) -> Option<[f64; 3]> {
     let p = kin.fk(theta).ok()?;
     let j = kin.jacobian(theta, &p)?;
+    Some(holding_torques_with(kin, masses, theta, &j, payload_kg, platform_force_n))
+}
+
+/// The same with the Jacobian at θ already known (the dynamics has it).
+pub fn holding_torques_with(
+    kin: &DeltaKinematics,
+    masses: &DeltaMassModel,
+    theta: &[f64; 3],
+    j: &nalgebra::Matrix3<f64>,
+    payload_kg: f64,
+    platform_force_n: Vector3<f64>,
+) -> [f64; 3] {
     // potential V(θ); the holding torque is ∂V/∂θ minus the work of external forces
     let platform_weight = Vector3::new(0.0, 0.0, -(masses.platform_kg + payload_kg) * GRAVITY_M_S2);
     let from_platform = j.transpose() * (platform_weight + platform_force_n);
@@ -32,5 +44,5 @@ pub fn holding_torques(
         let dz_arm = -a.com_along_m * c + a.com_normal_m * s;
         tau[i] = GRAVITY_M_S2 * (a.elbow_kg * dz_elbow + a.arm_kg * dz_arm) - from_platform[i];
     }
-    Some(tau)
+    tau
 }

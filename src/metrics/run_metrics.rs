@@ -6,8 +6,7 @@ use serde::Serialize;
 use super::signal;
 use crate::scenario::{disturbance, Scenario};
 use crate::model::DeltaModel;
-use crate::plant::MechanismPlant;
-use crate::sim::{Frame, Observer};
+use crate::sim::{DeltaPlant, Frame, Observer};
 
 #[derive(Debug, Clone, Serialize, Default)]
 pub struct AxisMetrics {
@@ -46,7 +45,8 @@ pub struct RunMetrics {
     /// The same figures on the physics platform body: the truth, which studies judge.
     pub physics_axes: std::collections::BTreeMap<String, AxisMetrics>,
     pub joints: Vec<JointMetrics>,
-    pub max_closure_error_mm: f64,
+    /// None on the analytic surrogate (no loops to close).
+    pub max_closure_error_mm: Option<f64>,
     pub min_clearance_mm: Option<f64>,
 }
 
@@ -136,7 +136,7 @@ pub struct MetricsRecorder {
     physics_axes: Vec<AxisAccumulator>,
     joints: Vec<JointAccumulator>,
     first_times: Vec<f64>,
-    max_closure_m: f64,
+    max_closure_m: Option<f64>,
     min_clearance_m: Option<f64>,
 }
 
@@ -161,7 +161,7 @@ impl MetricsRecorder {
         let joints = (0..3)
             .map(|_| JointAccumulator { error: signal::TrackingErrors::new(tracking_start), peak_current_a: 0.0, peak_torque_nm: 0.0, saturated_samples: 0 })
             .collect();
-        MetricsRecorder { onset, physics_axes: axes.clone(), axes, joints, first_times: Vec::with_capacity(2), max_closure_m: 0.0, min_clearance_m: None }
+        MetricsRecorder { onset, physics_axes: axes.clone(), axes, joints, first_times: Vec::with_capacity(2), max_closure_m: None, min_clearance_m: None }
     }
 
     pub fn push(&mut self, f: &Frame) {
@@ -180,7 +180,9 @@ impl MetricsRecorder {
             j.peak_torque_nm = j.peak_torque_nm.max(f.joint_torque[i].abs());
             j.saturated_samples += usize::from(f.saturated[i]);
         }
-        self.max_closure_m = self.max_closure_m.max(f.max_closure_m);
+        if let Some(c) = f.max_closure_m {
+            self.max_closure_m = Some(self.max_closure_m.map_or(c.max(0.0), |m| m.max(c)));
+        }
         if let Some(c) = f.clearance_m {
             self.min_clearance_m = Some(self.min_clearance_m.map_or(c, |m| m.min(c)));
         }
@@ -203,12 +205,12 @@ impl MetricsRecorder {
                 }
             })
             .collect();
-        RunMetrics { axes: named(&self.axes), physics_axes: named(&self.physics_axes), joints, max_closure_error_mm: self.max_closure_m * 1e3, min_clearance_mm: self.min_clearance_m.map(|c| c * 1e3) }
+        RunMetrics { axes: named(&self.axes), physics_axes: named(&self.physics_axes), joints, max_closure_error_mm: self.max_closure_m.map(|c| c * 1e3), min_clearance_mm: self.min_clearance_m.map(|c| c * 1e3) }
     }
 }
 
 impl Observer for MetricsRecorder {
-    fn observe(&mut self, _: &DeltaModel, _: &MechanismPlant, frame: &Frame) {
+    fn observe(&mut self, _: &DeltaModel, _: &DeltaPlant, frame: &Frame) {
         self.push(frame);
     }
 }
@@ -249,7 +251,7 @@ mod tests {
             f.current = [3.0 * (std::f64::consts::TAU * t).sin(), -7.5 * t, 0.0];
             f.joint_torque = [2.0 * f.current[0], 0.0, -4.0];
             f.saturated = [t >= 0.25 && t < 0.5, false, true];
-            f.max_closure_m = 1e-6 * (1.0 + t);
+            f.max_closure_m = Some(1e-6 * (1.0 + t));
             f.clearance_m = Some(0.03 - 0.01 * t);
         });
         let m = compute(&s, &fr);
@@ -260,7 +262,7 @@ mod tests {
         assert!((m.joints[0].saturation_time_s - 0.25).abs() < 1e-9);
         assert_eq!(m.joints[1].saturation_time_s, 0.0);
         assert!((m.joints[2].saturation_time_s - 1.001).abs() < 1e-9);
-        assert!((m.max_closure_error_mm - 0.002).abs() < 1e-12);
+        assert!((m.max_closure_error_mm.unwrap() - 0.002).abs() < 1e-12);
         assert!((m.min_clearance_mm.unwrap() - 20.0).abs() < 1e-9);
         // tracking run: step metrics are null, tracking metrics are set
         let x = &m.axes["x"];

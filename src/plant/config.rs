@@ -13,9 +13,22 @@ pub enum Formulation {
     Multibody,
 }
 
+/// What simulates the mechanism.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, clap::ValueEnum, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum Engine {
+    /// rapier rigid bodies and joints: the twin's truth.
+    #[default]
+    Rapier,
+    /// The closed-form dynamics (Codourey's model) by RK4: a fast surrogate for searches.
+    Analytic,
+}
+
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct PhysicsConfig {
+    /// The mechanism's simulator; the solver keys below apply to rapier.
+    pub engine: Engine,
     /// Physics time step (s).
     pub dt_s: f64,
     /// Solver substeps per step (rapier's `num_solver_iterations`).
@@ -49,6 +62,7 @@ pub struct PhysicsConfig {
 impl Default for PhysicsConfig {
     fn default() -> Self {
         PhysicsConfig {
+            engine: Engine::Rapier,
             dt_s: 1e-3,
             substeps: 4,
             pgs_iterations: 8,

@@ -6,6 +6,6 @@ pub mod mechanism_plant;
 pub mod rigid_groups;
 pub mod sensors;
 
-pub use config::{Formulation, PhysicsConfig};
+pub use config::{Engine, Formulation, PhysicsConfig};
 pub use mechanism_plant::{MechanismPlant, PlantExtras};
 pub use sensors::Encoder;

@@ -5,7 +5,8 @@ use parry3d_f64::math::Pose;
 use parry3d_f64::shape::{Cylinder, SharedShape};
 
 use crate::model::DeltaModel;
-use crate::plant::{convert, MechanismPlant};
+use super::delta_plant::DeltaPlant;
+use crate::plant::convert;
 use crate::scenario::lamp::LampSpec;
 
 pub struct LampClearance {
@@ -35,7 +36,7 @@ impl LampClearance {
     }
 
     /// Smallest distance between the nozzle and the lamp (m); ≤ 0 means contact.
-    pub fn clearance_m(&self, plant: &MechanismPlant) -> f64 {
+    pub fn clearance_m(&self, plant: &DeltaPlant) -> f64 {
         let link_pose = convert::pose(&plant.link_pose(self.nozzle_link));
         self.nozzle
             .iter()

@@ -19,7 +19,7 @@ use crate::control::{ControlSample, FeedforwardModel, FuzzyPid, FuzzyPidConfig, 
 use crate::error::{Error, Result};
 use crate::kinematics::statics;
 use crate::model::DeltaModel;
-use crate::plant::MechanismPlant;
+use super::delta_plant::DeltaPlant;
 use crate::scenario::{disturbance, ControllerKind, LoopMode, Scenario};
 use crate::scenario::lamp::LampSpec;
 use crate::sim::clearance::LampClearance;
@@ -42,26 +42,27 @@ pub struct Frame {
     pub gains: [[f64; 3]; 3],
     pub delta_gains: [[f64; 3]; 3],
     pub saturated: [bool; 3],
-    pub max_closure_m: f64,
+    /// None on a surrogate with no loops to close.
+    pub max_closure_m: Option<f64>,
     pub clearance_m: Option<f64>,
 }
 
 /// Receives every control sample (recorders, live telemetry).
 pub trait Observer {
-    fn observe(&mut self, model: &DeltaModel, plant: &MechanismPlant, frame: &Frame);
+    fn observe(&mut self, model: &DeltaModel, plant: &DeltaPlant, frame: &Frame);
 }
 
 /// Several observers fed the same samples.
 pub struct Fanout<'a>(pub Vec<&'a mut dyn Observer>);
 
 impl Observer for Fanout<'_> {
-    fn observe(&mut self, model: &DeltaModel, plant: &MechanismPlant, frame: &Frame) {
+    fn observe(&mut self, model: &DeltaModel, plant: &DeltaPlant, frame: &Frame) {
         self.0.iter_mut().for_each(|o| o.observe(model, plant, frame));
     }
 }
 
 impl Observer for Vec<Frame> {
-    fn observe(&mut self, _: &DeltaModel, _: &MechanismPlant, frame: &Frame) {
+    fn observe(&mut self, _: &DeltaModel, _: &DeltaPlant, frame: &Frame) {
         self.push(*frame);
     }
 }
@@ -141,7 +142,7 @@ pub fn run(model: &DeltaModel, s: &Scenario, kind: ControllerKind, observer: &mu
     // the truth: what the physics and the motors simulate; the controller keeps `model`
     check_plant(model, s)?;
     let truth = TruePlant::new(model, s.payload_kg, &s.plant);
-    let (mut plant, io) = truth.build(model, &s.physics, true);
+    let mut plant = DeltaPlant::build(model, &truth, &s.physics);
     let specs = &model.mechanism.actuators;
     let mut motors: Vec<DcMotor> = truth.actuators.iter().map(DcMotor::new).collect();
     let feedforward: Vec<VoltageFeedforward> = specs.iter().map(VoltageFeedforward::new).collect();
@@ -155,7 +156,7 @@ pub fn run(model: &DeltaModel, s: &Scenario, kind: ControllerKind, observer: &mu
     let torque_ff = TorqueFeedforward::new(model, s.control.feedforward, s.payload_kg);
 
     // start at rest at home: the motors carry the true plant's static holding torque
-    let home_theta = io.theta(&plant);
+    let home_theta = plant.theta();
     let hold = statics::holding_torques(kin, &truth.masses, &home_theta, truth.payload_kg, Vector3::zeros()).unwrap_or([0.0; 3]);
     for i in 0..3 {
         let current = hold[i] / truth.actuators[i].joint_torque_per_amp();
@@ -176,7 +177,7 @@ pub fn run(model: &DeltaModel, s: &Scenario, kind: ControllerKind, observer: &mu
     for k in 0..=n_control {
         let t = k as f64 * dt_c;
         // sensors → FK
-        let theta_true = io.theta(&plant);
+        let theta_true = plant.theta();
         let theta_meas = delayed.push([0, 1, 2].map(|i| encoders[i].measure(theta_true[i])));
         let fk = kin.fk(&theta_meas).map(|p| kin.base_to_work(p)).unwrap_or(Vector3::repeat(f64::NAN));
         // reference → IK
@@ -218,7 +219,7 @@ pub fn run(model: &DeltaModel, s: &Scenario, kind: ControllerKind, observer: &mu
             t,
             reference: r.position.into(),
             fk_position: fk.into(),
-            physics_position: kin.base_to_work(io.platform_position(&plant)).into(),
+            physics_position: kin.base_to_work(plant.platform_position()).into(),
             theta_ref: jr.theta,
             theta: theta_meas,
             voltage: [0, 1, 2].map(|i| last_motor[i].voltage_v),
@@ -236,7 +237,7 @@ pub fn run(model: &DeltaModel, s: &Scenario, kind: ControllerKind, observer: &mu
             aborted = Some(format!("nozzle touched the lamp at t = {t:.3} s (clearance {:.3} mm)", c * 1e3));
             break;
         }
-        if let Err(reason) = watchdog.check(&plant, &io, frame.max_closure_m) {
+        if let Err(reason) = watchdog.check(&plant, frame.max_closure_m) {
             aborted = Some(format!("watchdog at t = {:.4} s: {reason}", plant.time_s()));
             break;
         }
@@ -249,15 +250,15 @@ pub fn run(model: &DeltaModel, s: &Scenario, kind: ControllerKind, observer: &mu
         }
         // motors and physics at the physics rate, voltage held
         for _ in 0..substeps {
-            let omega = io.theta_rate(&plant);
+            let omega = plant.theta_rate();
             let mut tau = [0.0; 3];
             for i in 0..3 {
                 last_motor[i] = motors[i].step(voltage[i], omega[i], s.physics.dt_s);
                 tau[i] = last_motor[i].joint_torque_nm + dist_tau[i];
             }
-            io.set_torques(&mut plant, tau);
+            plant.set_torques(tau);
             if dist_force != Vector3::zeros() {
-                plant.add_link_force(io.platform_link, dist_force);
+                plant.add_platform_force(dist_force);
             }
             let tick = std::time::Instant::now();
             plant.step();

@@ -1,10 +1,9 @@
 //! Divergence watchdog: NaN/inf, a closure residual above its threshold, or a joint
 //! speed above the URDF velocity limit stops the run with a diagnosis.
 
-use super::delta_io::DeltaIo;
+use super::delta_plant::DeltaPlant;
 use crate::model::mechanism::JointKind;
 use crate::model::DeltaModel;
-use crate::plant::MechanismPlant;
 
 pub struct Watchdog {
     max_closure_allowed_m: f64,
@@ -21,16 +20,15 @@ impl Watchdog {
     }
 
     /// Checks the plant's state; `closure_m` is its largest closure residual, measured
-    /// once per sample by the caller.
-    pub fn check(&self, plant: &MechanismPlant, io: &DeltaIo, closure_m: f64) -> Result<(), String> {
+    /// once per sample by the caller (None on a surrogate without loops).
+    pub fn check(&self, plant: &DeltaPlant, closure_m: Option<f64>) -> Result<(), String> {
         if !plant.is_finite() {
             return Err("a body pose or velocity is NaN or infinite".into());
         }
-        let c = closure_m;
-        if !(c <= self.max_closure_allowed_m) {
+        if let Some(c) = closure_m.filter(|c| !(*c <= self.max_closure_allowed_m)) {
             return Err(format!("closure residual {:.4} mm exceeds {:.4} mm", c * 1e3, self.max_closure_allowed_m * 1e3));
         }
-        let rate = io.theta_rate(plant);
+        let rate = plant.theta_rate();
         for i in 0..3 {
             if rate[i].abs() > self.velocity_limit[i] {
                 return Err(format!("shoulder {} speed {:.3} rad/s exceeds its limit {:.3} rad/s", i + 1, rate[i], self.velocity_limit[i]));

@@ -37,7 +37,7 @@ pub fn flatten(m: &RunMetrics) -> BTreeMap<String, Option<f64>> {
             }
         }
     }
-    out.insert("max_closure_error_mm".into(), Some(m.max_closure_error_mm));
+    out.insert("max_closure_error_mm".into(), m.max_closure_error_mm);
     out.insert("min_clearance_mm".into(), m.min_clearance_mm);
     out
 }

@@ -90,6 +90,8 @@ pub struct Tuning {
     /// The plants every candidate runs on: (plant deviations over each scenario's, noise seed).
     pub plants: Vec<(Vec<f64>, Option<u64>)>,
     pub dimensions: Vec<uncertainty::Dimension>,
+    /// The search's engine, when it is not the scenarios' own (the finalists always are).
+    pub search_engine: Option<crate::plant::Engine>,
 }
 
 impl Tuning {
@@ -147,7 +149,7 @@ impl Tuning {
                     .collect()
             }
         };
-        Ok(Tuning { kind, space, table, model, base, document, scenarios, plants, dimensions })
+        Ok(Tuning { kind, space, table, model, base, document, scenarios, plants, dimensions, search_engine: None })
     }
 
     /// A scenario with the candidate's values, on plant `p`, at the search or own physics.
@@ -162,6 +164,9 @@ impl Tuning {
         }
         if let (true, Some(sp)) = (search, &self.table.search_physics) {
             (s.physics.substeps, s.physics.pgs_iterations) = (sp.substeps, sp.pgs_iterations);
+        }
+        if let (true, Some(e)) = (search, self.search_engine) {
+            s.physics.engine = e;
         }
         s
     }
@@ -225,7 +230,7 @@ pub fn finalists(t: &Tuning, history: &[Evaluation], n: usize) -> Vec<Finalist> 
         .iter()
         .map(|e| {
             let values = t.space.values(&e.unit);
-            let final_cost = if t.table.search_physics.is_some() { t.cost(&values, false) } else { e.cost };
+            let final_cost = if t.table.search_physics.is_some() || t.search_engine.is_some() { t.cost(&values, false) } else { e.cost };
             Finalist { index: e.index, values, search_cost: e.cost, final_cost }
         })
         .collect();

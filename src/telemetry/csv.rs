@@ -9,8 +9,7 @@ use std::path::Path;
 use super::atomic::write_atomically;
 use crate::error::{Error, Result};
 use crate::model::DeltaModel;
-use crate::plant::MechanismPlant;
-use crate::sim::{Frame, Observer};
+use crate::sim::{DeltaPlant, Frame, Observer};
 
 const HEADER: &str = "controller,t_s,ref_x_mm,ref_y_mm,ref_z_mm,fk_x_mm,fk_y_mm,fk_z_mm,phys_x_mm,phys_y_mm,phys_z_mm,\
 theta_ref1_deg,theta_ref2_deg,theta_ref3_deg,theta1_deg,theta2_deg,theta3_deg,\
@@ -32,7 +31,10 @@ fn write_row(out: &mut impl Write, name: &str, f: &Frame) -> std::io::Result<()>
     for v in f.gains.iter().flatten() {
         write!(out, ",{v:.6}")?;
     }
-    writeln!(out, ",{:.6}", f.max_closure_m * 1e3)
+    match f.max_closure_m {
+        Some(c) => writeln!(out, ",{:.6}", c * 1e3),
+        None => writeln!(out, ","),
+    }
 }
 
 /// One controller's rows, every `every`-th control sample, streamed as the run goes.
@@ -59,7 +61,7 @@ impl CsvRows {
 }
 
 impl Observer for CsvRows {
-    fn observe(&mut self, _: &DeltaModel, _: &MechanismPlant, frame: &Frame) {
+    fn observe(&mut self, _: &DeltaModel, _: &DeltaPlant, frame: &Frame) {
         self.push(frame);
     }
 }

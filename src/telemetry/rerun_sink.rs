@@ -11,7 +11,7 @@ use std::path::{Path, PathBuf};
 use crate::error::{Error, Result};
 use crate::model::mechanism::ShapeKind;
 use crate::model::DeltaModel;
-use crate::plant::MechanismPlant;
+use crate::sim::DeltaPlant;
 use crate::scenario::lamp::LampSpec;
 use crate::sim::{Frame, Observer};
 
@@ -206,7 +206,9 @@ impl RerunObserver {
                 self.push(format!("signals/{c}/delta/d{name}{j}"), f.delta_gains[i][g]);
             }
         }
-        self.push(format!("signals/{c}/closure/max_mm"), f.max_closure_m * 1e3);
+        if let Some(closure) = f.max_closure_m {
+            self.push(format!("signals/{c}/closure/max_mm"), closure * 1e3);
+        }
     }
 
     /// Sends the buffered series as one column chunk per entity.
@@ -222,7 +224,7 @@ impl RerunObserver {
         }
     }
 
-    fn log_3d(&mut self, model: &DeltaModel, plant: &MechanismPlant, f: &Frame) {
+    fn log_3d(&mut self, model: &DeltaModel, plant: &DeltaPlant, f: &Frame) {
         let c = self.prefix.clone();
         for (id, link) in model.mechanism.links.iter().enumerate() {
             let p = plant.link_pose(id);
@@ -236,9 +238,12 @@ impl RerunObserver {
             );
             self.note(r);
         }
-        let anchors: Vec<[f32; 3]> = plant.closure_anchors_world().flat_map(|(a, b)| [a, b]).map(|v| [v.x as f32, v.y as f32, v.z as f32]).collect();
-        let r = self.rec.log(format!("world/{c}/anchors"), &rerun::Points3D::new(anchors).with_radii([0.006]).with_colors([rerun::Color::from_rgb(230, 60, 60)]));
-        self.note(r);
+        // only the physics has loop closures to show
+        if let Some(physics) = plant.rapier() {
+            let anchors: Vec<[f32; 3]> = physics.closure_anchors_world().flat_map(|(a, b)| [a, b]).map(|v| [v.x as f32, v.y as f32, v.z as f32]).collect();
+            let r = self.rec.log(format!("world/{c}/anchors"), &rerun::Points3D::new(anchors).with_radii([0.006]).with_colors([rerun::Color::from_rgb(230, 60, 60)]));
+            self.note(r);
+        }
         let home = model.kinematics.home;
         let to_base = |p: [f64; 3]| [(p[0] + home.x) as f32, (p[1] + home.y) as f32, (p[2] + home.z) as f32];
         let reference = to_base(f.reference);
@@ -265,7 +270,7 @@ impl RerunObserver {
 }
 
 impl Observer for RerunObserver {
-    fn observe(&mut self, model: &DeltaModel, plant: &MechanismPlant, frame: &Frame) {
+    fn observe(&mut self, model: &DeltaModel, plant: &DeltaPlant, frame: &Frame) {
         if !self.geometry_logged {
             self.log_geometry(model);
         }
