@@ -43,6 +43,9 @@ const CASES: &[(&str, &[&str])] = &[
     // range checks point at the value too
     ("duration_negative_located.toml", &["duration_negative_located.toml", "line 6, column 14", "key `duration_s`", "must be > 0"]),
     ("compare_twice.toml", &["compare_twice.toml", "line 8, column 11", "key `compare`", "`pid` is listed twice"]),
+    // the dynamics' keys
+    ("feedforward_unknown_model.toml", &["feedforward_unknown_model.toml", "line 17, column 15", "key `control.feedforward`", "\"statics\", \"dynamics\", \"none\""]),
+    ("engine_unknown.toml", &["engine_unknown.toml", "line 13, column 10", "key `physics.engine`", "unknown variant `mujoco`"]),
 ];
 
 #[test]

@@ -22,6 +22,12 @@ fn validate_meets_its_four_targets_at_default_settings() {
     assert!(r.ik_max_error_mm <= IK_TARGET_MM, "ik {}", r.ik_max_error_mm);
     assert!(r.statics_max_rel_error <= STATICS_TARGET_REL, "statics {}", r.statics_max_rel_error);
     assert!(r.max_closure_error_mm <= CLOSURE_TARGET_MM, "closure {}", r.max_closure_error_mm);
+    // the closed-form dynamics against the physics (measured 3.1 % and 0.68 mm)
+    let d = &r.dynamics;
+    assert!(d.inverse_rms_rel_error <= delta_twin::sim::validation::INVERSE_DYNAMICS_TARGET_REL, "inverse dynamics {}", d.inverse_rms_rel_error);
+    assert!(d.forward_gap_mm["100_ms"] < 1.0, "forward dynamics gap {:?}", d.forward_gap_mm);
+    assert!(d.forward_gap_mm["50_ms"] < d.forward_gap_mm["100_ms"] && d.forward_gap_mm["100_ms"] < d.forward_gap_mm["300_ms"], "open-loop gaps grow");
+    assert!(d.mass_matrix_condition_min >= 1.0 && d.mass_matrix_condition_max < 10.0);
     assert!(r.pass);
 }
 

@@ -6,6 +6,9 @@ use crate::sim::validation::{validate, ValidationConfig};
 
 pub fn run(common: &CommonArgs, points: usize, solver: &SolverArgs) -> Result<()> {
     let physics = solver.physics()?;
+    if physics.engine != crate::plant::Engine::Rapier {
+        return Err(crate::error::Error::Input("--engine: validate checks the analytic models against the rapier physics; it has no other engine".into()));
+    }
     let model = common.load_model()?;
     if points < 50 {
         return Err(Error::Input(format!("--points {points}: at least 50 poses are needed")));

@@ -70,6 +70,9 @@ pub struct DynamicsValidation {
     /// The same torques into the forward dynamics (RK4 at the physics dt) and into the
     /// physics: the platform gap after 50, 100 and 300 ms (mm).
     pub forward_gap_mm: std::collections::BTreeMap<String, f64>,
+    /// The mass matrix's condition number (σ_max/σ_min) over the validation workspace.
+    pub mass_matrix_condition_min: f64,
+    pub mass_matrix_condition_max: f64,
 }
 
 pub const INVERSE_DYNAMICS_TARGET_REL: f64 = 0.05;
@@ -145,7 +148,18 @@ fn validate_dynamics(model: &DeltaModel, physics: &PhysicsConfig) -> DynamicsVal
             }
         }
     }
+    let conditions: Vec<f64> = workspace_points(56, 1)
+        .iter()
+        .filter_map(|p| kin.ik(&kin.work_to_base(*p)).ok())
+        .filter_map(|th| dynamics.mass_matrix(&th))
+        .map(|m| {
+            let sv = m.singular_values();
+            sv.max() / sv.min()
+        })
+        .collect();
     DynamicsValidation {
+        mass_matrix_condition_min: conditions.iter().copied().fold(f64::INFINITY, f64::min),
+        mass_matrix_condition_max: conditions.iter().copied().fold(0.0, f64::max),
         trajectory: format!("home → (200, 150, −100) mm (work frame), minimum jerk in {move_s} s"),
         inverse_rms_rel_error: (diff2 / need2).sqrt(),
         required_torque_rms_nm: (need2 / (3 * n) as f64).sqrt(),
