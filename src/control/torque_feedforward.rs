@@ -11,7 +11,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::kinematics::dynamics::DeltaDynamics;
 use crate::kinematics::statics;
-use crate::model::mechanism::{JointFriction, JointKind};
+use crate::model::mechanism::JointFriction;
 use crate::model::DeltaModel;
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
@@ -36,10 +36,7 @@ impl TorqueFeedforward {
     /// From the nominal model and the payload the controller knows about.
     pub fn new(model: &DeltaModel, kind: FeedforwardModel, known_payload_kg: f64) -> Self {
         let reflected_kg_m2 = [0, 1, 2].map(|i| model.mechanism.actuators[i].reflected_inertia_kg_m2());
-        let friction = [0, 1, 2].map(|i| match &model.mechanism.joints[model.geometry.arms[i].shoulder_joint].kind {
-            JointKind::Revolute { friction, .. } => *friction,
-            _ => JointFriction::default(),
-        });
+        let friction = [0, 1, 2].map(|i| model.mechanism.joint_friction(model.geometry.arms[i].shoulder_joint));
         TorqueFeedforward { kind, dynamics: DeltaDynamics::new(model, reflected_kg_m2, known_payload_kg), reflected_kg_m2, friction }
     }
 

@@ -117,6 +117,14 @@ impl Mechanism {
         self.joints.iter().position(|j| j.name == name)
     }
 
+    /// A revolute joint's friction (none for other kinds).
+    pub fn joint_friction(&self, joint: JointId) -> JointFriction {
+        match &self.joints[joint].kind {
+            JointKind::Revolute { friction, .. } => *friction,
+            _ => JointFriction::default(),
+        }
+    }
+
     /// Joints whose parent is `link`.
     pub fn child_joints(&self, link: LinkId) -> impl Iterator<Item = &Joint> {
         self.joints.iter().filter(move |j| j.parent == link)

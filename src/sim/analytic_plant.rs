@@ -8,7 +8,7 @@ use nalgebra::Vector3;
 
 use super::true_plant::TruePlant;
 use crate::kinematics::dynamics::DeltaDynamics;
-use crate::model::mechanism::{JointFriction, JointKind};
+use crate::model::mechanism::JointFriction;
 use crate::model::DeltaModel;
 
 #[derive(Debug, Clone)]
@@ -30,10 +30,7 @@ impl AnalyticPlant {
         true_model.mechanism = truth.mechanism.clone();
         true_model.masses = truth.masses.clone();
         let reflected = [0, 1, 2].map(|i| truth.actuators[i].reflected_inertia_kg_m2());
-        let friction = [0, 1, 2].map(|i| match &truth.mechanism.joints[model.geometry.arms[i].shoulder_joint].kind {
-            JointKind::Revolute { friction, .. } => *friction,
-            _ => JointFriction::default(),
-        });
+        let friction = [0, 1, 2].map(|i| truth.mechanism.joint_friction(model.geometry.arms[i].shoulder_joint));
         let theta = [0, 1, 2].map(|i| model.geometry.arms[i].theta_home_rad);
         AnalyticPlant {
             dynamics: DeltaDynamics::new(&true_model, reflected, truth.payload_kg),

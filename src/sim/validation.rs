@@ -122,10 +122,7 @@ fn validate_dynamics(model: &DeltaModel, physics: &PhysicsConfig) -> DynamicsVal
     let (mut plant, io) = DeltaIo::build_plant(model, physics, 0.0, true);
     let reflected = [0, 1, 2].map(|i| model.mechanism.actuators[i].reflected_inertia_kg_m2());
     let dynamics = DeltaDynamics::new(model, reflected, 0.0);
-    let friction = [0, 1, 2].map(|i| match &model.mechanism.joints[model.geometry.arms[i].shoulder_joint].kind {
-        crate::model::mechanism::JointKind::Revolute { friction, .. } => *friction,
-        _ => Default::default(),
-    });
+    let friction = [0, 1, 2].map(|i| model.mechanism.joint_friction(model.geometry.arms[i].shoulder_joint));
     let (mut theta, mut rate) = (io.theta(&plant), [0.0; 3]);
     let mut gaps = std::collections::BTreeMap::new();
     let mut open_loop = 0.0;
