@@ -88,7 +88,9 @@ pub fn run(args: TuneArgs) -> Result<()> {
     if history.is_empty() {
         return Err(Error::Input(format!("--budget {} is smaller than one CMA-ES generation", args.budget)));
     }
-    let finalists = tune::finalists(&t, &history, t.table.finalists);
+    // after an interrupt the runs would stop at once: keep the search's ranking as it is
+    let interrupted = interrupt::requested().is_some();
+    let finalists = tune::finalists(&t, &history, if interrupted { 1 } else { t.table.finalists }, !interrupted);
     let best = &finalists[0];
     let search_s = started.elapsed().as_secs_f64();
     let mut files = Vec::new();
@@ -114,6 +116,12 @@ pub fn run(args: TuneArgs) -> Result<()> {
     outputs::convergence_plot(&out, &t, &history)?;
     files.extend(["convergence.png", "convergence.svg"].map(|f| out.join(f)));
 
+    if interrupted {
+        if !args.json {
+            println!("interrupted: {} evaluations kept in {} (best.toml at the search cost; no comparison)", history.len(), out.display());
+        }
+        return Err(Error::Interrupted { signal: interrupt::requested().expect("checked above"), what: "the tune; the evaluations so far are written".into() });
+    }
     // the shipped K0 and every tuned controller found beside this one, on the paper's experiments
     // the robustness study's pass rate over 40 of its plants (not the tune's M)
     let robust = args.robust.map(|_| (ROBUST_TABLE_SAMPLES, args.seed));
@@ -155,8 +163,5 @@ pub fn run(args: TuneArgs) -> Result<()> {
         print!("{}", outputs::comparison_markdown(&rows, args.budget));
         println!("wrote {} ({}s)", out.display(), started.elapsed().as_secs());
     }
-    match interrupt::requested() {
-        Some(signal) => Err(Error::Interrupted { signal, what: "the tune; the evaluations so far are written".into() }),
-        None => Ok(()),
-    }
+    Ok(())
 }

@@ -212,8 +212,9 @@ pub struct Finalist {
     pub final_cost: f64,
 }
 
-/// The best `n` distinct evaluations, re-run at the scenarios' own physics, best first.
-pub fn finalists(t: &Tuning, history: &[Evaluation], n: usize) -> Vec<Finalist> {
+/// The best `n` distinct evaluations, re-run at the scenarios' own physics (when
+/// `rerun`) and ranked there, best first.
+pub fn finalists(t: &Tuning, history: &[Evaluation], n: usize, rerun: bool) -> Vec<Finalist> {
     let mut order: Vec<&Evaluation> = history.iter().collect();
     order.sort_by(|a, b| a.cost.total_cmp(&b.cost).then(a.index.cmp(&b.index)));
     let mut picked: Vec<&Evaluation> = Vec::new();
@@ -230,7 +231,8 @@ pub fn finalists(t: &Tuning, history: &[Evaluation], n: usize) -> Vec<Finalist> 
         .iter()
         .map(|e| {
             let values = t.space.values(&e.unit);
-            let final_cost = if t.table.search_physics.is_some() || t.search_engine.is_some() { t.cost(&values, false) } else { e.cost };
+            let own_physics = t.table.search_physics.is_some() || t.search_engine.is_some();
+            let final_cost = if rerun && own_physics { t.cost(&values, false) } else { e.cost };
             Finalist { index: e.index, values, search_cost: e.cost, final_cost }
         })
         .collect();
