@@ -202,9 +202,8 @@ fn run_controller(
     let mut frames: Vec<Frame> = Vec::new();
     let mut progress = bar.map(|bar| Progress { bar, count: 0 });
     let mut live = recording.map(|r| RerunObserver::new(r, kind.name(), scenario.control.rate_hz, scenario.outputs.rerun_rate_hz));
-    let mut last_t = LastTime(0.0);
     let outcome = {
-        let mut observers: Vec<&mut dyn Observer> = vec![&mut metrics, &mut last_t];
+        let mut observers: Vec<&mut dyn Observer> = vec![&mut metrics];
         if keep_frames {
             observers.push(&mut frames);
         }
@@ -235,18 +234,9 @@ fn run_controller(
         physics_steps: outcome.physics_steps,
         wall_s: outcome.wall_s,
         physics_wall_s: outcome.physics_wall_s,
-        simulated_s: last_t.0,
+        simulated_s: outcome.simulated_s,
     };
     Ok(ControllerRun { result, frames, csv })
-}
-
-/// The time of the latest sample.
-struct LastTime(f64);
-
-impl Observer for LastTime {
-    fn observe(&mut self, _: &DeltaModel, _: &DeltaPlant, frame: &Frame) {
-        self.0 = frame.t;
-    }
 }
 
 pub fn run(scenario: Option<PathBuf>, json: bool, csv: Option<PathBuf>, rerun_target: Option<RerunTarget>) -> Result<()> {

@@ -5,6 +5,7 @@ pub mod disturbance;
 pub mod lamp;
 pub mod plant;
 pub mod profile;
+pub mod scenario_file;
 pub mod study_tables;
 pub mod toml_error;
 pub mod trajectory;

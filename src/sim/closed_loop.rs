@@ -76,6 +76,8 @@ pub struct RunOutcome {
     pub physics_wall_s: f64,
     /// Set when the run stopped early (watchdog, lamp contact, or the user's interrupt).
     pub aborted: Option<String>,
+    /// The time of the last control sample (s): the duration, or less when stopped early.
+    pub simulated_s: f64,
 }
 
 fn controllers(model: &DeltaModel, s: &Scenario, kind: ControllerKind) -> Vec<JointController> {
@@ -172,6 +174,7 @@ pub fn run(model: &DeltaModel, s: &Scenario, kind: ControllerKind, observer: &mu
     let mut voltage = [0.0; 3];
     let mut last_motor = [MotorOutput::default(); 3];
     let mut aborted = None;
+    let mut last_t = 0.0;
     let mut steps = 0u64;
     let mut physics_wall = 0.0;
     for k in 0..=n_control {
@@ -233,6 +236,7 @@ pub fn run(model: &DeltaModel, s: &Scenario, kind: ControllerKind, observer: &mu
             clearance_m: clearance,
         };
         observer.observe(model, &plant, &frame);
+        last_t = t;
         if let Some(c) = clearance.filter(|c| *c <= 0.0) {
             aborted = Some(format!("nozzle touched the lamp at t = {t:.3} s (clearance {:.3} mm)", c * 1e3));
             break;
@@ -271,6 +275,7 @@ pub fn run(model: &DeltaModel, s: &Scenario, kind: ControllerKind, observer: &mu
         physics_steps: steps,
         wall_s: started.elapsed().as_secs_f64(),
         physics_wall_s: physics_wall,
+        simulated_s: last_t,
         aborted,
     })
 }

@@ -88,18 +88,9 @@ pub fn checks(goals: &GoalsSection, columns: &[String]) -> Result<Vec<Check>, (S
 /// is missing (never settled, never recovered, not measured).
 pub fn violation(goal: &Goal, value: Option<f64>) -> f64 {
     let Some(v) = value.filter(|v| v.is_finite()) else { return f64::INFINITY };
-    let ratio = |num: f64, den: f64| if den > 0.0 { num / den } else if num <= den { 0.0 } else { f64::INFINITY };
-    let mut worst: f64 = 0.0;
-    if let Some(m) = goal.max {
-        worst = worst.max(if m > 0.0 { v / m } else if v <= m { 0.0 } else { f64::INFINITY });
-    }
-    if let Some(m) = goal.min {
-        worst = worst.max(if v > 0.0 && m > 0.0 { m / v } else if v >= m { 0.0 } else { f64::INFINITY });
-    }
-    if let Some(m) = goal.max_abs {
-        worst = worst.max(ratio(v.abs(), m));
-    }
-    worst
+    // how far `small` is from exceeding `large`, as a ratio where one can be taken
+    let ratio = |small: f64, large: f64| if large > 0.0 { small / large } else if small <= large { 0.0 } else { f64::INFINITY };
+    [goal.max.map(|m| ratio(v, m)), goal.min.map(|m| ratio(m, v)), goal.max_abs.map(|m| ratio(v.abs(), m))].into_iter().flatten().fold(0.0, f64::max)
 }
 
 #[cfg(test)]

@@ -140,21 +140,21 @@ pub fn summarize(scenario: &str, spec: &SweepSpec, partial: bool, dims: &[Dimens
             })
             .collect();
         let mut sensitivity = BTreeMap::new();
-        let mut targets: Vec<(String, Box<dyn Fn(&super::sweep::RunRecord) -> Option<f64>>)> =
-            checks.iter().map(|c| (c.column.clone(), Box::new(move |r: &super::sweep::RunRecord| r.metrics.get(&c.column).copied().flatten()) as Box<dyn Fn(&_) -> _>)).collect();
-        targets.dedup_by(|a, b| a.0 == b.0);
+        let mut targets: Vec<&str> = checks.iter().map(|c| c.column.as_str()).collect();
+        targets.dedup();
+        targets.push("violation");
         // a missed metric ranks worst: the ranks, not the values, enter Spearman's ρ
-        targets.push(("violation".into(), Box::new(|r| Some(violation(r).min(f64::MAX)))));
-        for (metric, get) in &targets {
+        let value = |r: &super::sweep::RunRecord, metric: &str| if metric == "violation" { Some(violation(r).min(f64::MAX)) } else { r.metrics.get(metric).copied().flatten() };
+        for metric in &targets {
             let per_dim: BTreeMap<String, Option<f64>> = dims
                 .iter()
                 .enumerate()
                 .map(|(d, dim)| {
-                    let pairs: Vec<(f64, f64)> = runs.iter().filter(|(_, r)| r.failure.is_none()).filter_map(|(s, r)| get(r).filter(|v| v.is_finite()).map(|v| (s.values[d], v))).collect();
+                    let pairs: Vec<(f64, f64)> = runs.iter().filter(|(_, r)| r.failure.is_none()).filter_map(|(s, r)| value(r, metric).filter(|v| v.is_finite()).map(|v| (s.values[d], v))).collect();
                     (dim.name.clone(), spearman(&pairs))
                 })
                 .collect();
-            sensitivity.insert(metric.clone(), per_dim);
+            sensitivity.insert(metric.to_string(), per_dim);
         }
         let strongest = dims
             .iter()

@@ -18,14 +18,15 @@ use super::uncertainty::{self, Dimension};
 use crate::error::{Error, Result};
 use crate::metrics::MetricsRecorder;
 use crate::model::DeltaModel;
+use crate::scenario::scenario_file::ScenarioFile;
 use crate::scenario::{ControllerKind, Scenario};
 use crate::sim::{self, closed_loop, interrupt, TruePlant};
 
 /// A study: the scenario as its file says, its dimensions and its goal checks.
 pub struct Study {
     pub scenario: Scenario,
-    /// The scenario file's own table, for writing samples back as plain scenarios.
-    pub document: toml::Table,
+    /// The scenario file, for located errors and for writing samples back as plain scenarios.
+    pub file: ScenarioFile,
     pub model: DeltaModel,
     pub dimensions: Vec<Dimension>,
     pub checks: Vec<Check>,
@@ -33,18 +34,15 @@ pub struct Study {
 
 impl Study {
     pub fn load(path: &Path) -> Result<Self> {
-        let mut scenario = Scenario::load(path)?;
-        let text = std::fs::read_to_string(path).map_err(|e| Error::Read { file: path.into(), reason: e.to_string() })?;
-        let document: toml::Table = toml::from_str(&text).map_err(|e| crate::scenario::toml_error(path, &text, e))?;
-        let spans = toml::de::DeTable::parse(&text).map_err(|e| crate::scenario::toml_error(path, &text, e))?;
-        let located = |e: Error| crate::scenario::toml_error::locate(e, spans.get_ref(), &text);
+        let file = ScenarioFile::load(path)?;
+        let mut scenario = file.scenario.clone();
         let model = DeltaModel::load(&scenario.model_path())?;
         scenario.trajectory.set_tool_offset(model.geometry.tool_offset(&model.mechanism));
         closed_loop::check_reachability(&model, &scenario)?;
-        closed_loop::check_plant(&model, &scenario).map_err(&located)?;
-        let bad = |key: String, reason: String| Error::Scenario { file: path.into(), location: String::new(), key, reason };
+        closed_loop::check_plant(&model, &scenario).map_err(|e| file.located(e))?;
+        let bad = |key: String, reason: String| file.bad(key, reason);
         let dimensions = match &scenario.uncertainty {
-            Some(u) if !u.is_empty() => uncertainty::dimensions(u).map_err(|(k, r)| located(bad(format!("uncertainty.{k}"), r)))?,
+            Some(u) if !u.is_empty() => uncertainty::dimensions(u).map_err(|(k, r)| bad(format!("uncertainty.{k}"), r))?,
             _ => return Err(bad("uncertainty".into(), "a study needs at least one key to draw (see README, \"Studies\")".into())),
         };
         // the whole drawn range must be a plant the model accepts: both corners of the box
@@ -52,15 +50,15 @@ impl Study {
             let values: Vec<f64> = dimensions.iter().map(|d| if corner == 0 { d.distribution.range().0 } else { d.distribution.range().1 }).filter(|v| v.is_finite()).collect();
             if values.len() == dimensions.len() {
                 let plant = uncertainty::apply(&scenario.plant, &dimensions, &values);
-                TruePlant::check(&model, &plant).map_err(|(k, r)| located(bad(format!("uncertainty.{k}"), format!("the drawn range reaches an impossible plant: {r}"))))?;
+                TruePlant::check(&model, &plant).map_err(|(k, r)| bad(format!("uncertainty.{k}"), format!("the drawn range reaches an impossible plant: {r}")))?;
             }
         }
         let columns: Vec<String> = goals::flatten(&MetricsRecorder::new(&scenario).finish()).into_keys().collect();
         let checks = match &scenario.goals {
-            Some(g) if !g.is_empty() => goals::checks(g, &columns).map_err(|(k, r)| located(bad(format!("goals.{k}"), r)))?,
+            Some(g) if !g.is_empty() => goals::checks(g, &columns).map_err(|(k, r)| bad(format!("goals.{k}"), r))?,
             _ => return Err(bad("goals".into(), "a study needs at least one goal to judge the runs by".into())),
         };
-        Ok(Study { scenario, document, model, dimensions, checks })
+        Ok(Study { scenario, file, model, dimensions, checks })
     }
 
     /// The scenario that sample i runs: the drawn `[plant]` and the sample's noise seed.
@@ -85,18 +83,17 @@ impl Study {
     /// Sample i as a plain scenario file: `[plant]` set to its draws, its noise seed,
     /// no `[uncertainty]`, and the model by absolute path so it runs from anywhere.
     pub fn sample_document(&self, sample: &Scenario) -> Result<String> {
-        let mut doc = self.document.clone();
-        doc.remove("uncertainty");
-        let plant = toml::Table::try_from(&sample.plant).map_err(|e| Error::Runtime(e.to_string()))?;
-        doc.insert("plant".into(), toml::Value::Table(plant));
-        let sensors = doc.entry("sensors").or_insert_with(|| toml::Value::Table(toml::Table::new()));
-        if let toml::Value::Table(t) = sensors {
-            // TOML integers are i64: the seed is kept as its two's-complement bit pattern
-            t.insert("seed".into(), toml::Value::Integer(sample.sensors.seed as i64));
-        }
-        let model = sample.model_path().canonicalize().unwrap_or_else(|_| sample.model_path());
-        doc.insert("model".into(), toml::Value::String(model.display().to_string()));
-        toml::to_string(&doc).map_err(|e| Error::Runtime(e.to_string()))
+        self.file.variant(&sample.model_path(), |doc| {
+            doc.remove("uncertainty");
+            let plant = toml::Table::try_from(&sample.plant).map_err(|e| Error::Runtime(e.to_string()))?;
+            doc.insert("plant".into(), toml::Value::Table(plant));
+            let sensors = doc.entry("sensors").or_insert_with(|| toml::Value::Table(toml::Table::new()));
+            if let toml::Value::Table(t) = sensors {
+                // TOML integers are i64: the seed is kept as its two's-complement bit pattern
+                t.insert("seed".into(), toml::Value::Integer(sample.sensors.seed as i64));
+            }
+            Ok(())
+        })
     }
 }
 

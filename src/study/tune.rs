@@ -21,6 +21,7 @@ use crate::error::{Error, Result};
 use crate::metrics::MetricsRecorder;
 use crate::model::DeltaModel;
 use crate::scenario::study_tables::TuningSection;
+use crate::scenario::scenario_file::ScenarioFile;
 use crate::scenario::{ControllerKind, Scenario};
 use crate::sim::{self, closed_loop, interrupt};
 
@@ -84,7 +85,7 @@ pub struct Tuning {
     pub model: DeltaModel,
     /// The tune file's own scenario: the starting point, and the copy `--write` makes.
     pub base: Scenario,
-    pub document: toml::Table,
+    pub file: ScenarioFile,
     /// The scenarios whose costs add, each running `kind` alone.
     pub scenarios: Vec<Scenario>,
     /// The plants every candidate runs on: (plant deviations over each scenario's, noise seed).
@@ -96,11 +97,9 @@ pub struct Tuning {
 
 impl Tuning {
     pub fn load(path: &Path, kind: ControllerKind, robust: Option<usize>, seed: u64) -> Result<Self> {
-        let base = Scenario::load(path)?;
-        let text = std::fs::read_to_string(path).map_err(|e| Error::Read { file: path.into(), reason: e.to_string() })?;
-        let document: toml::Table = toml::from_str(&text).map_err(|e| crate::scenario::toml_error(path, &text, e))?;
-        let spans = toml::de::DeTable::parse(&text).map_err(|e| crate::scenario::toml_error(path, &text, e))?;
-        let bad = |key: String, reason: String| crate::scenario::toml_error::locate(Error::Scenario { file: path.into(), location: String::new(), key, reason }, spans.get_ref(), &text);
+        let file = ScenarioFile::load(path)?;
+        let base = file.scenario.clone();
+        let bad = |key: String, reason: String| file.bad(key, reason);
         let table = base.tuning.clone().ok_or_else(|| bad("tuning".into(), "`tune` needs a [tuning] table (see README, \"Tuning\")".into()))?;
         let params = match kind {
             ControllerKind::Pid => &table.pid,
@@ -149,7 +148,7 @@ impl Tuning {
                     .collect()
             }
         };
-        Ok(Tuning { kind, space, table, model, base, document, scenarios, plants, dimensions, search_engine: None })
+        Ok(Tuning { kind, space, table, model, base, file, scenarios, plants, dimensions, search_engine: None })
     }
 
     /// A scenario with the candidate's values, on plant `p`, at the search or own physics.
@@ -194,12 +193,11 @@ impl Tuning {
     pub fn tuned_document(&self, values: &[f64]) -> Result<String> {
         let mut s = self.base.clone();
         self.space.apply(&mut s, values);
-        let mut doc = self.document.clone();
-        let controller = toml::Table::try_from(&s.controller).map_err(|e| Error::Runtime(e.to_string()))?;
-        doc.insert("controller".into(), toml::Value::Table(controller));
-        let model = s.model_path().canonicalize().unwrap_or_else(|_| s.model_path());
-        doc.insert("model".into(), toml::Value::String(model.display().to_string()));
-        toml::to_string(&doc).map_err(|e| Error::Runtime(e.to_string()))
+        self.file.variant(&s.model_path(), |doc| {
+            let controller = toml::Table::try_from(&s.controller).map_err(|e| Error::Runtime(e.to_string()))?;
+            doc.insert("controller".into(), toml::Value::Table(controller));
+            Ok(())
+        })
     }
 }
 
