@@ -4,22 +4,19 @@
 //! → motor voltage → DC motor → joint torque (+ load disturbance) → physics
 //! → encoders → controller, and FK of the encoder angles → metrics/telemetry.
 //!
-//! The controller runs at the control rate; motors and physics at the physics rate
-//! with the voltage held in between (zero-order hold).
+//! The controller runs at the control rate; the plant session (motors, physics,
+//! encoders, watchdog) steps at the physics rate with the voltage held in between.
 
 use nalgebra::{Matrix3, Vector3};
 use serde::Serialize;
 
+use super::delta_plant::DeltaPlant;
 use super::joint_reference::JointReference;
-use super::measurement_delay::MeasurementDelay;
+use super::plant_session::{Drive, PlantInputs, PlantSession, PlantSettings};
 use super::true_plant::TruePlant;
-use super::watchdog::Watchdog;
-use crate::actuator::{DcMotor, MotorOutput};
 use crate::control::{ControlSample, FeedforwardModel, FuzzyPid, FuzzyPidConfig, JointController, Pid, PidConfig, PidGains, TorqueFeedforward, VoltageFeedforward};
 use crate::error::{Error, Result};
-use crate::kinematics::statics;
 use crate::model::DeltaModel;
-use super::delta_plant::DeltaPlant;
 use crate::scenario::{disturbance, ControllerKind, LoopMode, Scenario};
 use crate::scenario::lamp::LampSpec;
 use crate::sim::clearance::LampClearance;
@@ -141,53 +138,39 @@ pub fn check_reachability(model: &DeltaModel, s: &Scenario) -> Result<()> {
 pub fn run(model: &DeltaModel, s: &Scenario, kind: ControllerKind, observer: &mut dyn Observer) -> Result<RunOutcome> {
     let started = std::time::Instant::now();
     let kin = &model.kinematics;
-    // the truth: what the physics and the motors simulate; the controller keeps `model`
+    // the truth: the session's physics, motors and encoders; the controller keeps `model`
     check_plant(model, s)?;
-    let truth = TruePlant::new(model, s.payload_kg, &s.plant);
-    let mut plant = DeltaPlant::build(model, &truth, &s.physics);
-    let specs = &model.mechanism.actuators;
-    let mut motors: Vec<DcMotor> = truth.actuators.iter().map(DcMotor::new).collect();
-    let feedforward: Vec<VoltageFeedforward> = specs.iter().map(VoltageFeedforward::new).collect();
-    let mut encoders = truth.encoders(s.sensors.encoder, s.sensors.noise_counts, s.sensors.seed);
-    let mut delayed = MeasurementDelay::new(truth.measurement_delay_samples);
+    let mut session = PlantSession::new(model, &PlantSettings::of(s));
+    let feedforward: Vec<VoltageFeedforward> = model.mechanism.actuators.iter().map(VoltageFeedforward::new).collect();
     let mut ctrl = controllers(model, s, kind);
     let reference = JointReference::new(kin);
-    let watchdog = Watchdog::new(model, s.outputs.max_closure_mm * 1e-3);
     let lamp = s.lamp.as_ref().map(|l: &LampSpec| LampClearance::new(model, l));
     // the controller's model of the torques a reference needs: the nominal model and the known payload
     let torque_ff = TorqueFeedforward::new(model, s.control.feedforward, s.payload_kg);
-
-    // start at rest at home: the motors carry the true plant's static holding torque
-    let home_theta = plant.theta();
-    let hold = statics::holding_torques(kin, &truth.masses, &home_theta, truth.payload_kg, Vector3::zeros()).unwrap_or([0.0; 3]);
-    for i in 0..3 {
-        let current = hold[i] / truth.actuators[i].joint_torque_per_amp();
-        motors[i].set_current(current);
-        if s.control.feedforward == FeedforwardModel::None {
-            ctrl[i].pid_mut().set_integral(motors[i].steady_voltage(current, 0.0));
-        }
+    // the session starts at rest at home with the motors holding; without feedforward
+    // the integrators start at the voltage that holds them there
+    if s.control.feedforward == FeedforwardModel::None {
+        (0..3).for_each(|i| ctrl[i].pid_mut().set_integral(session.holding_voltage(i)));
     }
 
     let dt_c = s.control_dt();
-    let substeps = s.physics_steps_per_control();
+    // a whole number of physics steps per control sample, the voltage held in between
+    let h = s.physics_steps_per_control() as f64 * s.physics.dt_s;
     let n_control = (s.duration_s / dt_c).round() as usize;
-    let mut voltage = [0.0; 3];
-    let mut last_motor = [MotorOutput::default(); 3];
     let mut aborted = None;
     let mut last_t = 0.0;
-    let mut steps = 0u64;
-    let mut physics_wall = 0.0;
     for k in 0..=n_control {
         let t = k as f64 * dt_c;
         // sensors → FK
-        let theta_true = plant.theta();
-        let theta_meas = delayed.push([0, 1, 2].map(|i| encoders[i].measure(theta_true[i])));
-        let fk = kin.fk(&theta_meas).map(|p| kin.base_to_work(p)).unwrap_or(Vector3::repeat(f64::NAN));
+        let theta_meas = session.measured();
+        let out = session.outputs();
+        let fk = Vector3::from(out.platform_fk_m);
         // reference → IK
         let r = s.trajectory.sample(t);
         let jr = reference.at(&s.trajectory, t).map_err(Error::Unreachable)?;
         // controller (+ feedforward) → voltage
         let mut samples = [ControlSample::default(); 3];
+        let mut voltage = [0.0; 3];
         match s.mode {
             LoopMode::Joint => {
                 for i in 0..3 {
@@ -217,32 +200,32 @@ pub fn run(model: &DeltaModel, s: &Scenario, kind: ControllerKind, observer: &mu
         }
         let (dist_tau, dist_force) = disturbance::sample(&s.disturbances, t);
 
-        let clearance = lamp.as_ref().map(|l| l.clearance_m(&plant));
+        let clearance = lamp.as_ref().map(|l| l.clearance_m(session.plant()));
         let frame = Frame {
             t,
             reference: r.position.into(),
-            fk_position: fk.into(),
-            physics_position: kin.base_to_work(plant.platform_position()).into(),
+            fk_position: out.platform_fk_m,
+            physics_position: out.platform_m,
             theta_ref: jr.theta,
             theta: theta_meas,
-            voltage: [0, 1, 2].map(|i| last_motor[i].voltage_v),
-            current: [0, 1, 2].map(|i| last_motor[i].current_a),
-            joint_torque: [0, 1, 2].map(|i| last_motor[i].joint_torque_nm),
+            voltage: out.motor.map(|m| m.voltage_v),
+            current: out.motor.map(|m| m.current_a),
+            joint_torque: out.motor.map(|m| m.joint_torque_nm),
             disturbance_torque: dist_tau,
             gains: samples.map(|c| c.gains),
             delta_gains: samples.map(|c| c.delta),
-            saturated: [0, 1, 2].map(|i| samples[i].terms.saturated || last_motor[i].current_limited),
-            max_closure_m: plant.max_closure_residual_m(),
+            saturated: [0, 1, 2].map(|i| samples[i].terms.saturated || out.motor[i].current_limited),
+            max_closure_m: out.closure_m,
             clearance_m: clearance,
         };
-        observer.observe(model, &plant, &frame);
+        observer.observe(model, session.plant(), &frame);
         last_t = t;
         if let Some(c) = clearance.filter(|c| *c <= 0.0) {
             aborted = Some(format!("nozzle touched the lamp at t = {t:.3} s (clearance {:.3} mm)", c * 1e3));
             break;
         }
-        if let Err(reason) = watchdog.check(&plant, frame.max_closure_m) {
-            aborted = Some(format!("watchdog at t = {:.4} s: {reason}", plant.time_s()));
+        if let Some(reason) = session.fault() {
+            aborted = Some(reason.to_string());
             break;
         }
         if super::interrupt::requested().is_some() {
@@ -252,29 +235,14 @@ pub fn run(model: &DeltaModel, s: &Scenario, kind: ControllerKind, observer: &mu
         if k == n_control {
             break;
         }
-        // motors and physics at the physics rate, voltage held
-        for _ in 0..substeps {
-            let omega = plant.theta_rate();
-            let mut tau = [0.0; 3];
-            for i in 0..3 {
-                last_motor[i] = motors[i].step(voltage[i], omega[i], s.physics.dt_s);
-                tau[i] = last_motor[i].joint_torque_nm + dist_tau[i];
-            }
-            plant.set_torques(tau);
-            if dist_force != Vector3::zeros() {
-                plant.add_platform_force(dist_force);
-            }
-            let tick = std::time::Instant::now();
-            plant.step();
-            physics_wall += tick.elapsed().as_secs_f64();
-            steps += 1;
-        }
+        let inputs = PlantInputs { drive: Drive::Voltage(voltage), load_torque_nm: dist_tau, platform_force_n: dist_force.into() };
+        session.step(&inputs, h).map_err(|e| Error::Runtime(format!("t = {t:.4} s: {e}")))?;
     }
     Ok(RunOutcome {
         controller: kind,
-        physics_steps: steps,
+        physics_steps: session.physics_steps(),
         wall_s: started.elapsed().as_secs_f64(),
-        physics_wall_s: physics_wall,
+        physics_wall_s: session.physics_wall_s(),
         simulated_s: last_t,
         aborted,
     })
