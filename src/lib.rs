@@ -5,6 +5,7 @@
 
 pub mod cli;
 pub mod error;
+pub mod fmu;
 pub mod kinematics;
 pub mod metrics;
 pub mod model;

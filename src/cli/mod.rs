@@ -4,6 +4,7 @@
 pub mod bench;
 pub mod bench_memory;
 pub mod bench_studies;
+pub mod export;
 pub mod fuzzy;
 pub mod kin;
 pub mod report;
@@ -96,6 +97,11 @@ pub enum Command {
     Sweep(sweep::SweepArgs),
     /// Tune one controller's parameters (CMA-ES) on a `[tuning]` cost with a fixed budget.
     Tune(tune::TuneArgs),
+    /// Package the twin for other tools: `export fmu` writes an FMI co-simulation FMU.
+    Export {
+        #[command(subcommand)]
+        target: export::ExportTarget,
+    },
     /// The fuzzy rule base: evaluate it or draw its control surfaces.
     Fuzzy {
         #[command(subcommand)]
@@ -209,6 +215,7 @@ pub fn run(cli: Cli) -> Result<()> {
         Some(Command::Sweep(args)) => sweep::run(args),
         Some(Command::Tune(args)) => tune::run(args),
         Some(Command::Fuzzy { op }) => fuzzy::run(op),
+        Some(Command::Export { target }) => export::run(target),
         Some(Command::Model { common }) => summary::run(&common),
         Some(Command::Validate { common, points, solver }) => validate::run(&common, points, &solver),
     }
