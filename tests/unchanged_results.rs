@@ -58,8 +58,12 @@ fn the_csv_is_byte_for_byte_the_same() {
     for (name, len, hash) in [("paper_step", 470_595, 0x1b2e_69eb_0793_1201u64), ("paper_disturbance", 627_426, 0x3615_c3e0_f906_9e2b)] {
         let csv = dir.path().join(format!("{name}.csv"));
         run_json(&root().join(format!("scenarios/{name}.toml")), &["--csv", csv.to_str().unwrap()]);
-        let bytes = std::fs::read(&csv).unwrap();
+        // the previous columns, byte for byte; the three command columns at the end are new
+        let text = std::fs::read_to_string(&csv).unwrap();
+        let previous: String = text.lines().map(|l| format!("{}\n", l.rsplitn(4, ',').nth(3).unwrap())).collect();
+        let bytes = previous.into_bytes();
         assert_eq!((bytes.len(), fnv1a(&bytes)), (len, hash), "{name}");
+        assert!(text.starts_with("controller,") && text.lines().next().unwrap().ends_with(",voltage_cmd1_v,voltage_cmd2_v,voltage_cmd3_v"));
     }
 }
 

@@ -17,12 +17,13 @@ pub const MODEL_IDENTIFIER: &str = "delta_twin";
 /// FMI 2.0's platform folder for 64-bit Linux.
 pub const PLATFORM: &str = "linux64";
 
-/// The cdylib `cargo build` puts beside the `delta-twin` binary.
+/// The cdylib built with the running binary: `cargo build` leaves it beside the
+/// binary and in `deps/`, `cargo test` only in `deps/`; the newest copy wins.
 pub fn default_library() -> Option<PathBuf> {
     let exe = std::env::current_exe().ok()?;
     let dir = exe.parent()?;
-    // test executables live one level down, in deps/
-    [dir.to_path_buf(), dir.parent()?.to_path_buf()].into_iter().map(|d| d.join("libdelta_twin.so")).find(|p| p.is_file())
+    let candidates = [dir.join("libdelta_twin.so"), dir.join("deps").join("libdelta_twin.so")];
+    candidates.into_iter().filter_map(|p| Some((std::fs::metadata(&p).ok()?.modified().ok()?, p))).max().map(|(_, p)| p)
 }
 
 fn escape(s: &str) -> String {
@@ -107,7 +108,7 @@ pub fn model_description(settings: &PlantSettings) -> String {
 /// 300 MB of them; the code is 6 MB), by binutils' `strip` where it is installed.
 fn library_without_debug_info(library: &Path) -> Option<Vec<u8>> {
     let tmp = tempfile::NamedTempFile::new().ok()?;
-    let ok = std::process::Command::new("strip").arg("--strip-debug").arg("-o").arg(tmp.path()).arg(library).status().ok()?.success();
+    let ok = std::process::Command::new("strip").arg("--strip-debug").arg("-o").arg(tmp.path()).arg(library).stderr(std::process::Stdio::null()).status().ok()?.success();
     if ok { std::fs::read(tmp.path()).ok() } else { None }
 }
 

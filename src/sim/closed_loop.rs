@@ -32,7 +32,11 @@ pub struct Frame {
     pub physics_position: [f64; 3],
     pub theta_ref: [f64; 3],
     pub theta: [f64; 3],
+    /// The voltage the last physics step applied (after the drive's limits).
     pub voltage: [f64; 3],
+    /// The controller's command at this sample, held until the next one: replaying it
+    /// into the plant session (or the FMU) reproduces the run.
+    pub voltage_command: [f64; 3],
     pub current: [f64; 3],
     pub joint_torque: [f64; 3],
     pub disturbance_torque: [f64; 3],
@@ -209,6 +213,7 @@ pub fn run(model: &DeltaModel, s: &Scenario, kind: ControllerKind, observer: &mu
             theta_ref: jr.theta,
             theta: theta_meas,
             voltage: out.motor.map(|m| m.voltage_v),
+            voltage_command: voltage,
             current: out.motor.map(|m| m.current_a),
             joint_torque: out.motor.map(|m| m.joint_torque_nm),
             disturbance_torque: dist_tau,

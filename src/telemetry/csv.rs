@@ -14,7 +14,8 @@ use crate::sim::{DeltaPlant, Frame, Observer};
 const HEADER: &str = "controller,t_s,ref_x_mm,ref_y_mm,ref_z_mm,fk_x_mm,fk_y_mm,fk_z_mm,phys_x_mm,phys_y_mm,phys_z_mm,\
 theta_ref1_deg,theta_ref2_deg,theta_ref3_deg,theta1_deg,theta2_deg,theta3_deg,\
 voltage1_v,voltage2_v,voltage3_v,current1_a,current2_a,current3_a,torque1_nm,torque2_nm,torque3_nm,\
-disturbance1_nm,disturbance2_nm,disturbance3_nm,kp1,ki1,kd1,kp2,ki2,kd2,kp3,ki3,kd3,max_closure_mm";
+disturbance1_nm,disturbance2_nm,disturbance3_nm,kp1,ki1,kd1,kp2,ki2,kd2,kp3,ki3,kd3,max_closure_mm,\
+voltage_cmd1_v,voltage_cmd2_v,voltage_cmd3_v";
 
 /// One row of the CSV.
 fn write_row(out: &mut impl Write, name: &str, f: &Frame) -> std::io::Result<()> {
@@ -32,9 +33,12 @@ fn write_row(out: &mut impl Write, name: &str, f: &Frame) -> std::io::Result<()>
         write!(out, ",{v:.6}")?;
     }
     match f.max_closure_m {
-        Some(c) => writeln!(out, ",{:.6}", c * 1e3),
-        None => writeln!(out, ","),
+        Some(c) => write!(out, ",{:.6}", c * 1e3)?,
+        None => write!(out, ",")?,
     }
+    // the commands in full (shortest round-trip form), so a replay is exact
+    let [v1, v2, v3] = f.voltage_command;
+    writeln!(out, ",{v1},{v2},{v3}")
 }
 
 /// One controller's rows, every `every`-th control sample, streamed as the run goes.

@@ -1,0 +1,103 @@
+"""Close a PID loop around the delta-twin FMU with FMPy and step to the paper's target.
+
+    cargo build --release
+    ./target/release/delta-twin export fmu --out out/delta_twin.fmu
+    python scenarios/fmu/pid_step.py out/delta_twin.fmu --delta-twin ./target/release/delta-twin
+
+The controller is this script, the plant is the FMU: one PID per shoulder on the
+encoder angles, at the communication step (1 kHz), commanding the motor voltages.
+The joint targets come from the twin's nominal IK (`delta-twin kin ik`), as a
+controller on the real machine would get them; success is judged on the physics
+platform (x_mm, y_mm, z_mm), the truth, with the FK figure beside it.
+
+The PID has no gravity feedforward, so unlike the paper_step scenario it needs an
+integral term; the integrator stops while the command is beyond the supply
+(conditional anti-windup). A co-simulation master adds one step of delay: the voltage
+set before doStep(t) is held until t + h, computed from the angles read at t.
+"""
+
+import argparse
+import json
+import math
+import subprocess
+
+from fmpy import extract, read_model_description
+from fmpy.fmi2 import FMU2Slave
+
+
+def joint_targets(delta_twin, target_mm):
+    out = subprocess.run([delta_twin, "kin", "ik", *map(str, target_mm), "--frame", "work", "--json"], check=True, capture_output=True, text=True).stdout
+    return [math.radians(t) for t in json.loads(out)["theta_deg"]]
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("fmu")
+    ap.add_argument("--delta-twin", default="delta-twin", help="the delta-twin binary, for the IK of the target")
+    ap.add_argument("--target-mm", nargs=3, type=float, default=[200.0, 150.0, -100.0], help="work frame (the paper's step)")
+    ap.add_argument("--duration-s", type=float, default=3.0)
+    ap.add_argument("--step-s", type=float, default=1e-3, help="communication step (a whole multiple of the physics step)")
+    ap.add_argument("--kp", type=float, default=80.0, help="V/rad")
+    ap.add_argument("--ki", type=float, default=800.0, help="V/(rad s)")
+    ap.add_argument("--kd", type=float, default=1.5, help="V s/rad")
+    ap.add_argument("--supply-v", type=float, default=24.0, help="where the integrator stops")
+    ap.add_argument("--json", action="store_true")
+    args = ap.parse_args()
+
+    theta_ref = joint_targets(args.delta_twin, args.target_mm)
+    md = read_model_description(args.fmu)
+    vr = {v.name: v.valueReference for v in md.modelVariables}
+    fmu = FMU2Slave(guid=md.guid, unzipDirectory=extract(args.fmu), modelIdentifier=md.coSimulation.modelIdentifier, instanceName="pid_step")
+    fmu.instantiate()
+    fmu.setupExperiment(startTime=0.0)
+    fmu.enterInitializationMode()
+    fmu.exitInitializationMode()
+
+    theta_vr = [vr[f"theta{i}_deg"] for i in (1, 2, 3)]
+    volt_vr = [vr[f"voltage{i}_V"] for i in (1, 2, 3)]
+    pos_vr = [vr[n] for n in ("x_mm", "y_mm", "z_mm", "x_fk_mm", "y_fk_mm", "z_fk_mm")]
+    h, n = args.step_s, round(args.duration_s / args.step_s)
+    integral, previous, rate = [0.0] * 3, None, [0.0] * 3
+    alpha = h / (0.002 + h)  # 2 ms filter on the derivative of the measurement
+    trace = []
+    for k in range(n):
+        theta = [math.radians(d) for d in fmu.getReal(theta_vr)]
+        if previous is not None:
+            rate = [r + alpha * ((a - b) / h - r) for r, a, b in zip(rate, theta, previous)]
+        previous = theta
+        u = []
+        for i in range(3):
+            e = theta_ref[i] - theta[i]
+            v = args.kp * e + args.ki * integral[i] - args.kd * rate[i]
+            if abs(v) < args.supply_v:
+                integral[i] += e * h
+            u.append(v)
+        fmu.setReal(volt_vr, u)
+        fmu.doStep(currentCommunicationPoint=k * h, communicationStepSize=h)
+        trace.append(((k + 1) * h, fmu.getReal(pos_vr)))
+    fmu.terminate()
+    fmu.freeInstance()
+
+    def error_mm(p):
+        return math.dist(p, args.target_mm)
+
+    settle_from = args.duration_s - 0.5
+    last = [p for t, p in trace if t >= settle_from]
+    result = {
+        "target_mm": args.target_mm,
+        "final_physics_mm": trace[-1][1][:3],
+        "final_error_mm": error_mm(trace[-1][1][:3]),
+        "max_error_last_0_5_s_mm": max(error_mm(p[:3]) for p in last),
+        "max_fk_error_last_0_5_s_mm": max(error_mm(p[3:]) for p in last),
+        "time_to_1mm_s": next((t for t, p in trace if all(error_mm(q[:3]) <= 1.0 for s, q in trace if s >= t)), None),
+    }
+    if args.json:
+        print(json.dumps(result, indent=2))
+    else:
+        print(f"physics platform at {[round(c, 4) for c in result['final_physics_mm']]} mm, "
+              f"{result['final_error_mm']:.4f} mm from the target; within 1 mm from t = {result['time_to_1mm_s']} s; "
+              f"worst over the last 0.5 s {result['max_error_last_0_5_s_mm']:.4f} mm (FK {result['max_fk_error_last_0_5_s_mm']:.4f} mm)")
+
+
+if __name__ == "__main__":
+    main()
