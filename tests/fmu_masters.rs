@@ -1,6 +1,7 @@
-//! The FMU under FMPy, as a user's Python would drive it. The first test to need it
-//! makes a virtual environment in the target's scratch folder and installs FMPy from
-//! PyPI (pinned); later runs reuse it. The FMU is written by `delta-twin export fmu`.
+//! The FMU under external masters, as `delta-twin export fmu` writes it: FMPy, as a
+//! user's Python would drive it (the first test to need it makes a virtual environment
+//! in the target's scratch folder and installs FMPy from PyPI, pinned; later runs reuse
+//! it), and a C program that loads the library with dlopen.
 
 use std::path::{Path, PathBuf};
 use std::process::Command;
@@ -60,13 +61,12 @@ fn fmpy_validates_the_fmu() {
     assert!(out.status.success() && text.contains("No problems found"), "{text}");
 }
 
-#[test]
-fn an_open_loop_replay_of_a_runs_voltages_reproduces_its_angles() {
+/// Runs `scenario_text` (the paper step with a CSV row at every control sample) and
+/// replays each controller's voltage commands into the FMU exported from the same file.
+fn replay(scenario_text: &str) {
     let dir = tempfile::tempdir().unwrap();
-    // the paper step with a CSV row at every control sample (1 kHz)
-    let text = std::fs::read_to_string(paper_step()).unwrap().replace("csv_rate_hz = 200", "csv_rate_hz = 1000");
     let scenario = dir.path().join("replay.toml");
-    std::fs::write(&scenario, format!("model = {:?}\n{text}", root().join("models/delta.urdf"))).unwrap();
+    std::fs::write(&scenario, format!("model = {:?}\n{}", root().join("models/delta.urdf"), scenario_text.replace("csv_rate_hz = 200", "csv_rate_hz = 1000"))).unwrap();
     let csv = dir.path().join("run.csv");
     run_json(Command::new(bin()).arg("run").arg(&scenario).arg("--json").arg("--csv").arg(&csv));
     let fmu = export(dir.path(), &scenario);
@@ -77,6 +77,19 @@ fn an_open_loop_replay_of_a_runs_voltages_reproduces_its_angles() {
         // the CSV's angles have 6 decimals: 5e-7 deg is its rounding alone
         assert!(r["max_error_deg"].as_f64().unwrap() <= 1e-6, "{controller}: {r}");
     }
+}
+
+#[test]
+fn an_open_loop_replay_of_a_runs_voltages_reproduces_its_angles() {
+    replay(&std::fs::read_to_string(paper_step()).unwrap());
+}
+
+#[test]
+fn the_fmu_carries_the_scenarios_true_plant() {
+    // a warm, loaded, mis-homed machine: resources/plant.toml must bring all of it along
+    let deviated = "\n[plant]\nunknown_payload_kg = 0.5\nunknown_payload_offset_mm = [20.0, 0.0, 0.0]\nwinding_resistance_scale = 1.2\n\
+upper_arm_mass_scale = [1.1, 1.0, 0.9]\nencoder_offset_counts = [3.0, -2.0, 0.0]\nsupply_voltage_v = 21.0\n";
+    replay(&(std::fs::read_to_string(paper_step()).unwrap() + deviated));
 }
 
 #[test]
@@ -97,4 +110,32 @@ fn two_instances_run_side_by_side_without_interfering() {
     assert_eq!(r["a_differs_from_b"], true, "{r}");
     assert!(r["a_moved_mm"].as_f64().unwrap() > 10.0 && r["b_moved_mm"].as_f64().unwrap() > 10.0, "{r}");
     assert_eq!(r["reset_is_home"], true, "{r}");
+}
+
+#[test]
+fn a_c_master_loading_the_library_gets_the_sessions_own_results() {
+    use delta_twin::fmu::variables::{guid, Var};
+    use delta_twin::sim::{Drive, PlantInputs, PlantSession, PlantSettings};
+    let dir = tempfile::tempdir().unwrap();
+    let fmu = export(dir.path(), &paper_step());
+    let unzipped = dir.path().join("unzipped");
+    zip::ZipArchive::new(std::fs::File::open(&fmu).unwrap()).unwrap().extract(&unzipped).unwrap();
+    let master = dir.path().join("master");
+    let cc = Command::new("cc").arg("-O1").arg("-o").arg(&master).arg(root().join("tests/fmu/master.c")).arg("-ldl").status().unwrap();
+    assert!(cc.success(), "cc tests/fmu/master.c");
+    let outputs = [Var::X, Var::Y, Var::Z, Var::Theta1, Var::Theta2, Var::Theta3];
+    let vr = |v: Var| (v as usize).to_string();
+    let r = run_json(Command::new(&master).arg(&unzipped).arg(guid()).arg("1000").args([Var::Voltage1, Var::Voltage2, Var::Voltage3].map(vr)).args(outputs.map(vr)));
+    assert_eq!(r["bad_step_status"], 3, "{r}");
+    assert!(r["bad_step_message"].as_str().unwrap().contains("not a positive whole multiple"), "{r}");
+    // the same second, in-process on the stepping API
+    let model = delta_twin::model::DeltaModel::load(&root().join("models/delta.urdf")).unwrap();
+    let scenario = delta_twin::scenario::Scenario::load(&paper_step()).unwrap();
+    let mut session = PlantSession::new(&model, &PlantSettings::of(&scenario));
+    let inputs = PlantInputs { drive: Drive::Voltage([2.0, -1.0, 0.5]), ..PlantInputs::default() };
+    (0..1000).for_each(|_| session.step(&inputs, 1e-3).unwrap());
+    let o = session.outputs();
+    let expected: Vec<f64> = o.platform_m.iter().map(|m| m * 1e3).chain(o.theta_encoder_rad.iter().map(|t| t.to_degrees())).collect();
+    let got: Vec<f64> = r["state"].as_array().unwrap().iter().map(|v| v.as_f64().unwrap()).collect();
+    assert_eq!(got, expected, "C master vs the session, after 1 s");
 }
