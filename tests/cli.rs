@@ -125,3 +125,18 @@ fn bench_reports_its_figures_and_takes_solver_overrides() {
     assert_eq!(code, 1, "{out}");
     assert!(err.contains("watchdog") && err.contains("closure residual"), "{err}");
 }
+
+#[test]
+fn export_fmu_refuses_bad_input_naming_it_and_leaves_an_older_fmu_alone() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("delta_twin.fmu");
+    std::fs::write(&out, b"older").unwrap();
+    let out_arg = out.to_str().unwrap();
+    let (code, _, err) = run(&["export", "fmu", "--library", "/nonexistent/libdelta_twin.so", "--out", out_arg]);
+    assert_eq!(code, 2, "{err}");
+    assert!(err.contains("/nonexistent/libdelta_twin.so: cannot read"), "{err}");
+    let (code, _, err) = run(&["export", "fmu", "--scenario", "tests/fixtures/bad/unknown_key.toml", "--out", out_arg]);
+    assert_eq!(code, 2, "{err}");
+    assert!(err.contains("unknown_key.toml"), "{err}");
+    assert_eq!(std::fs::read(&out).unwrap(), b"older");
+}

@@ -33,7 +33,7 @@ pub struct FmuArgs {
 
 pub fn run(target: ExportTarget) -> Result<()> {
     let ExportTarget::Fmu(args) = target;
-    let path = args.scenario.clone().unwrap_or_else(|| PathBuf::from("scenarios/paper_step.toml"));
+    let path = args.scenario.clone().unwrap_or_else(super::run::default_scenario);
     let scenario = Scenario::load(&path)?;
     let model = crate::model::DeltaModel::load(&scenario.model_path())?;
     crate::sim::closed_loop::check_plant(&model, &scenario)?;
