@@ -250,17 +250,15 @@ impl Scenario {
         if self.duration_s > 3600.0 {
             return Err(self.bad("duration_s", "must be at most 3600 s"));
         }
-        if !(self.payload_kg >= 0.0 && self.payload_kg.is_finite()) {
-            return Err(self.bad("payload_kg", format!("{} must be >= 0", self.payload_kg)));
-        }
         if self.compare.is_empty() {
             return Err(self.bad("compare", "needs at least one controller"));
         }
         if let Some((_, twice)) = self.compare.iter().enumerate().find(|(i, k)| self.compare[..*i].contains(k)) {
             return Err(self.bad("compare", format!("`{}` is listed twice; each controller runs once", twice.name())));
         }
-        self.physics.validate().map_err(|(k, r)| self.bad(format!("physics.{k}"), r))?;
-        self.plant.validate().map_err(|(k, r)| self.bad(format!("plant.{k}"), r))?;
+        // the machine: payload, watchdog threshold, physics, sensors, plant
+        let machine = super::plant_settings::PlantSettings::of(self);
+        machine.validate().map_err(|(k, r)| self.bad(if k == "max_closure_mm" { "outputs.max_closure_mm".into() } else { k }, r))?;
         let rate = self.control.rate_hz;
         if !finite_pos(rate) {
             return Err(self.bad("control.rate_hz", format!("{rate} must be > 0")));
@@ -300,10 +298,6 @@ impl Scenario {
         self.trajectory.validate().map_err(|(k, r)| self.bad(k, r))?;
         for (i, d) in self.disturbances.iter().enumerate() {
             d.validate().map_err(|(k, r)| self.bad(format!("disturbances[{i}].{k}"), r))?;
-        }
-        let s = &self.sensors;
-        if !(s.noise_counts >= 0.0 && s.noise_counts.is_finite()) {
-            return Err(self.bad("sensors.noise_counts", "must be >= 0"));
         }
         let o = &self.outputs;
         if !finite_pos(o.csv_rate_hz) {

@@ -4,6 +4,7 @@ pub mod config;
 pub mod disturbance;
 pub mod lamp;
 pub mod plant;
+pub mod plant_settings;
 pub mod profile;
 pub mod scenario_file;
 pub mod study_tables;

@@ -7,7 +7,6 @@
 //! loop, `sweep`, `tune` and the FMU all drive this one path from inputs to physics.
 
 use nalgebra::Vector3;
-use serde::{Deserialize, Serialize};
 
 use super::delta_plant::DeltaPlant;
 use super::measurement_delay::MeasurementDelay;
@@ -16,48 +15,8 @@ use super::watchdog::Watchdog;
 use crate::actuator::{DcMotor, MotorOutput};
 use crate::kinematics::{statics, DeltaKinematics};
 use crate::model::DeltaModel;
-use crate::plant::{Encoder, PhysicsConfig};
-use crate::scenario::plant::PlantSection;
-use crate::scenario::config::SensorSection;
-use crate::scenario::Scenario;
-
-/// What the session is built from: the parts of a scenario that describe the machine
-/// (the FMU carries them as `resources/plant.toml`, keys as in a scenario).
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct PlantSettings {
-    /// Payload on the platform centre (kg).
-    pub payload_kg: f64,
-    /// The watchdog's closure-residual threshold (mm).
-    pub max_closure_mm: f64,
-    pub physics: PhysicsConfig,
-    pub sensors: SensorSection,
-    /// How the true machine differs from the model.
-    pub plant: PlantSection,
-}
-
-impl PlantSettings {
-    pub fn of(s: &Scenario) -> Self {
-        PlantSettings { physics: s.physics.clone(), sensors: s.sensors.clone(), payload_kg: s.payload_kg, plant: s.plant.clone(), max_closure_mm: s.outputs.max_closure_mm }
-    }
-
-    /// The scenario's range checks on these keys; returns (key, reason). A scenario has
-    /// passed them already; the FMU's baked file and parameters have not.
-    pub fn validate(&self) -> Result<(), (String, String)> {
-        let bad = |k: &str, r: String| Err((k.to_string(), r));
-        if !(self.payload_kg >= 0.0 && self.payload_kg.is_finite()) {
-            return bad("payload_kg", format!("{} must be >= 0", self.payload_kg));
-        }
-        if !(self.max_closure_mm > 0.0 && self.max_closure_mm.is_finite()) {
-            return bad("max_closure_mm", format!("{} must be > 0", self.max_closure_mm));
-        }
-        if !(self.sensors.noise_counts >= 0.0 && self.sensors.noise_counts.is_finite()) {
-            return bad("sensors.noise_counts", "must be >= 0".into());
-        }
-        self.physics.validate().map_err(|(k, r)| (format!("physics.{k}"), r))?;
-        self.plant.validate().map_err(|(k, r)| (format!("plant.{k}"), r))
-    }
-}
+use crate::plant::Encoder;
+pub use crate::scenario::plant_settings::PlantSettings;
 
 /// How the shoulders are driven.
 #[derive(Debug, Clone, Copy, PartialEq)]
