@@ -5,6 +5,26 @@
 //! advances it by a communication step that is a whole number of physics steps, with
 //! its inputs held (zero-order hold); the outputs are read after it. `run`'s closed
 //! loop, `sweep`, `tune` and the FMU all drive this one path from inputs to physics.
+//!
+//! Your own controller in Rust drives it the same way:
+//!
+//! ```
+//! use delta_twin::model::DeltaModel;
+//! use delta_twin::scenario::Scenario;
+//! use delta_twin::sim::{Drive, PlantInputs, PlantSession, PlantSettings};
+//!
+//! let model = DeltaModel::load(&DeltaModel::default_path())?;
+//! let scenario = Scenario::load(concat!(env!("CARGO_MANIFEST_DIR"), "/scenarios/paper_step.toml").as_ref())?;
+//! let mut plant = PlantSession::new(&model, &PlantSettings::of(&scenario));
+//! // the voltages that carry the arms at rest: the platform stays home
+//! let hold = [0, 1, 2].map(|i| plant.holding_voltage(i));
+//! for _ in 0..200 {
+//!     plant.step(&PlantInputs { drive: Drive::Voltage(hold), ..PlantInputs::default() }, 1e-3)?;
+//! }
+//! let [x, y, z] = plant.outputs().platform_m; // work frame, m
+//! assert!(x.abs().max(y.abs()).max(z.abs()) < 1e-4);
+//! # Ok::<(), Box<dyn std::error::Error>>(())
+//! ```
 
 use nalgebra::Vector3;
 
