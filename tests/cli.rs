@@ -140,3 +140,13 @@ fn export_fmu_refuses_bad_input_naming_it_and_leaves_an_older_fmu_alone() {
     assert!(err.contains("unknown_key.toml"), "{err}");
     assert_eq!(std::fs::read(&out).unwrap(), b"older");
 }
+
+#[test]
+fn bench_fmu_reports_both_paths() {
+    let v = json(&["bench", "--fmu", "--repeats", "1", "--json"]);
+    assert_eq!(v["steps"], 3000);
+    for k in ["session_steps_per_s", "fmu_steps_per_s"] {
+        assert!(v[k].as_f64().unwrap() > 0.0, "{v}");
+    }
+    assert!(v["fmu_overhead"].as_f64().unwrap().is_finite(), "{v}");
+}

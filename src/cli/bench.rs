@@ -204,3 +204,15 @@ pub fn run_tune(budget: usize, json: bool) -> Result<()> {
     }
     Ok(())
 }
+
+pub fn run_fmu(repeats: usize, json: bool) -> Result<()> {
+    let b = super::bench_fmu::measure(repeats)?;
+    if json {
+        print_json(&b);
+    } else {
+        println!("bench --fmu: {}, {} steps of 1 ms, held voltages, best of {repeats}", b.scenario, b.steps);
+        println!("  plant session      {:>8.0} steps/s", b.session_steps_per_s);
+        println!("  FMU (C API)        {:>8.0} steps/s   overhead {:+.1} %", b.fmu_steps_per_s, b.fmu_overhead * 100.0);
+    }
+    Ok(())
+}

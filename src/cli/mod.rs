@@ -2,6 +2,7 @@
 //! library modules; each command here only wires inputs to them and prints.
 
 pub mod bench;
+pub mod bench_fmu;
 pub mod bench_memory;
 pub mod bench_studies;
 pub mod export;
@@ -88,6 +89,9 @@ pub enum Command {
         /// Evaluations of the --tune runs.
         #[arg(long, default_value_t = 200)]
         tune_budget: usize,
+        /// Measure the FMU layer instead: the plant session stepped directly and through the C API.
+        #[arg(long, conflicts_with_all = ["memory", "sweep", "tune"])]
+        fmu: bool,
         #[arg(long)]
         json: bool,
         #[command(flatten)]
@@ -210,6 +214,7 @@ pub fn run(cli: Cli) -> Result<()> {
         Some(Command::Bench { memory: true, memory_duration_s, json, .. }) => bench::run_memory(memory_duration_s, json),
         Some(Command::Bench { sweep: true, sweep_samples, sweep_large_samples, json, .. }) => bench::run_sweep(sweep_samples, sweep_large_samples, json),
         Some(Command::Bench { tune: true, tune_budget, json, .. }) => bench::run_tune(tune_budget, json),
+        Some(Command::Bench { fmu: true, repeats, json, .. }) => bench::run_fmu(repeats, json),
         Some(Command::Bench { repeats, json, solver, .. }) => bench::run(repeats, json, &solver),
         Some(Command::Kin { op }) => kin::run(op),
         Some(Command::Sweep(args)) => sweep::run(args),

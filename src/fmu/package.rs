@@ -124,17 +124,26 @@ pub struct FmuSummary {
     pub bytes: u64,
 }
 
+fn read(p: &Path) -> Result<Vec<u8>> {
+    std::fs::read(p).map_err(|e| Error::Read { file: p.to_path_buf(), reason: e.to_string() })
+}
+
+/// The files of `resources/` (name inside it, bytes): the model and the plant it runs.
+pub fn resources(model: &Path, settings: &PlantSettings) -> Result<Vec<(String, Vec<u8>)>> {
+    let plant = toml::to_string(settings).map_err(|e| Error::Runtime(format!("{PLANT_FILE}: {e}")))?;
+    Ok(vec![
+        (MODEL_FILE.into(), read(model)?),
+        (PLANT_FILE.into(), format!("# the plant this FMU runs; FMU parameters apply on top (keys as in a scenario)\n{plant}").into_bytes()),
+    ])
+}
+
 /// Writes the archive to `out` (atomically: a failed export leaves an older one alone).
 pub fn write_fmu(model: &Path, settings: &PlantSettings, library: &Path, out: &Path) -> Result<FmuSummary> {
-    let read = |p: &Path| std::fs::read(p).map_err(|e| Error::Read { file: p.to_path_buf(), reason: e.to_string() });
-    let xml = model_description(settings);
-    let plant = toml::to_string(settings).map_err(|e| Error::Runtime(format!("{PLANT_FILE}: {e}")))?;
-    let files: Vec<(String, Vec<u8>)> = vec![
-        ("modelDescription.xml".into(), xml.into_bytes()),
+    let mut files: Vec<(String, Vec<u8>)> = vec![
+        ("modelDescription.xml".into(), model_description(settings).into_bytes()),
         (format!("binaries/{PLATFORM}/{MODEL_IDENTIFIER}.so"), library_without_debug_info(library).map_or_else(|| read(library), Ok)?),
-        (format!("resources/{MODEL_FILE}"), read(model)?),
-        (format!("resources/{PLANT_FILE}"), format!("# the plant this FMU runs; FMU parameters apply on top (keys as in a scenario)\n{plant}").into_bytes()),
     ];
+    files.extend(resources(model, settings)?.into_iter().map(|(name, bytes)| (format!("resources/{name}"), bytes)));
     crate::telemetry::atomic::write_atomically(out, |tmp| {
         let fail = |e: &dyn std::fmt::Display| Error::Write { file: out.to_path_buf(), reason: e.to_string() };
         let file = std::fs::File::create(tmp).map_err(|e| fail(&e))?;
