@@ -190,34 +190,25 @@ unsafe fn set_as<T: Copy>(c: Component, call: &str, vr: *const c_uint, n: usize,
     })
 }
 
-#[no_mangle]
-pub unsafe extern "C" fn fmi2GetReal(c: Component, vr: *const c_uint, n: usize, value: *mut f64) -> c_int {
-    get_as(c, "fmi2GetReal", vr, n, value, Kind::Real, |v| v)
+/// fmi2Get*/fmi2Set* of each type: the value's C type and its conversion to the table's f64.
+macro_rules! typed_access {
+    ($($get:ident / $set:ident: $t:ty, $kind:ident, from $from:expr, to $to:expr;)*) => {$(
+        #[no_mangle]
+        pub unsafe extern "C" fn $get(c: Component, vr: *const c_uint, n: usize, value: *mut $t) -> c_int {
+            get_as(c, stringify!($get), vr, n, value, Kind::$kind, $from)
+        }
+
+        #[no_mangle]
+        pub unsafe extern "C" fn $set(c: Component, vr: *const c_uint, n: usize, value: *const $t) -> c_int {
+            set_as(c, stringify!($set), vr, n, value, Kind::$kind, $to)
+        }
+    )*};
 }
 
-#[no_mangle]
-pub unsafe extern "C" fn fmi2GetInteger(c: Component, vr: *const c_uint, n: usize, value: *mut c_int) -> c_int {
-    get_as(c, "fmi2GetInteger", vr, n, value, Kind::Integer, |v| v as c_int)
-}
-
-#[no_mangle]
-pub unsafe extern "C" fn fmi2GetBoolean(c: Component, vr: *const c_uint, n: usize, value: *mut c_int) -> c_int {
-    get_as(c, "fmi2GetBoolean", vr, n, value, Kind::Boolean, |v| (v != 0.0) as c_int)
-}
-
-#[no_mangle]
-pub unsafe extern "C" fn fmi2SetReal(c: Component, vr: *const c_uint, n: usize, value: *const f64) -> c_int {
-    set_as(c, "fmi2SetReal", vr, n, value, Kind::Real, |v| v)
-}
-
-#[no_mangle]
-pub unsafe extern "C" fn fmi2SetInteger(c: Component, vr: *const c_uint, n: usize, value: *const c_int) -> c_int {
-    set_as(c, "fmi2SetInteger", vr, n, value, Kind::Integer, |v| v as f64)
-}
-
-#[no_mangle]
-pub unsafe extern "C" fn fmi2SetBoolean(c: Component, vr: *const c_uint, n: usize, value: *const c_int) -> c_int {
-    set_as(c, "fmi2SetBoolean", vr, n, value, Kind::Boolean, |v| (v != 0) as i32 as f64)
+typed_access! {
+    fmi2GetReal / fmi2SetReal: f64, Real, from |v| v, to |v| v;
+    fmi2GetInteger / fmi2SetInteger: c_int, Integer, from |v| v as c_int, to |v| v as f64;
+    fmi2GetBoolean / fmi2SetBoolean: c_int, Boolean, from |v| (v != 0.0) as c_int, to |v| (v != 0) as i32 as f64;
 }
 
 /// The table has no strings: only an empty request succeeds.
