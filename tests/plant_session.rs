@@ -29,7 +29,7 @@ fn replaying_a_runs_commands_reproduces_it_bit_for_bit() {
     let h = s.physics_steps_per_control() as f64 * s.physics.dt_s;
     for pair in frames.windows(2) {
         let (now, next) = (&pair[0], &pair[1]);
-        assert_eq!(session.measured(), now.theta, "t = {}", now.t);
+        assert_eq!(session.outputs().theta_encoder_rad, now.theta, "t = {}", now.t);
         let (tau, force) = delta_twin::scenario::disturbance::sample(&s.disturbances, now.t);
         let inputs = PlantInputs { drive: Drive::Voltage(now.voltage_command), load_torque_nm: tau, platform_force_n: force.into() };
         session.step(&inputs, h).unwrap();

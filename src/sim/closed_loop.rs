@@ -166,8 +166,8 @@ pub fn run(model: &DeltaModel, s: &Scenario, kind: ControllerKind, observer: &mu
     for k in 0..=n_control {
         let t = k as f64 * dt_c;
         // sensors → FK
-        let theta_meas = session.measured();
         let out = session.outputs();
+        let theta_meas = out.theta_encoder_rad;
         let fk = Vector3::from(out.platform_fk_m);
         // reference → IK
         let r = s.trajectory.sample(t);

@@ -106,6 +106,10 @@ pub struct PlantSession {
     watchdog: Watchdog,
     dt_s: f64,
     motor: [MotorOutput; 3],
+    /// The state at the last sample, read once: exact angles and rates, the encoders'
+    /// reading, the closure residual.
+    theta: [f64; 3],
+    omega: [f64; 3],
     measured: [f64; 3],
     closure_m: Option<f64>,
     fault: Option<String>,
@@ -137,6 +141,8 @@ impl PlantSession {
             watchdog: Watchdog::new(model, settings.max_closure_mm * 1e-3),
             dt_s: settings.physics.dt_s,
             motor: [MotorOutput::default(); 3],
+            theta: [0.0; 3],
+            omega: [0.0; 3],
             measured: [0.0; 3],
             closure_m: None,
             fault: None,
@@ -190,12 +196,13 @@ impl PlantSession {
     /// Sensors and watchdog, once per communication step: the encoders' noise and the
     /// delay advance here, never on a read.
     fn sample(&mut self) {
-        let theta = self.plant.theta();
-        let now = [0, 1, 2].map(|i| self.encoders[i].measure(theta[i]));
+        self.theta = self.plant.theta();
+        self.omega = self.plant.theta_rate();
+        let now = [0, 1, 2].map(|i| self.encoders[i].measure(self.theta[i]));
         self.measured = self.delay.push(now);
         self.closure_m = self.plant.max_closure_residual_m();
         if self.fault.is_none() {
-            self.fault = self.watchdog.check(&self.plant, self.closure_m).err().map(|r| format!("watchdog at t = {:.4} s: {r}", self.plant.time_s()));
+            self.fault = self.watchdog.check(&self.plant, self.closure_m, &self.omega).err().map(|r| format!("watchdog at t = {:.4} s: {r}", self.plant.time_s()));
         }
     }
 
@@ -205,22 +212,13 @@ impl PlantSession {
         PlantOutputs {
             t_s: self.plant.time_s(),
             theta_encoder_rad: self.measured,
-            theta_rad: self.plant.theta(),
-            omega_rad_s: self.plant.theta_rate(),
+            theta_rad: self.theta,
+            omega_rad_s: self.omega,
             motor: self.motor,
             platform_fk_m: fk.into(),
             platform_m: kin.base_to_work(self.plant.platform_position()).into(),
             closure_m: self.closure_m,
         }
-    }
-
-    /// The encoders' reading the controller gets at this sample.
-    pub fn measured(&self) -> [f64; 3] {
-        self.measured
-    }
-
-    pub fn closure_m(&self) -> Option<f64> {
-        self.closure_m
     }
 
     /// Set once the watchdog has stopped the plant; further steps are refused.
@@ -233,16 +231,8 @@ impl PlantSession {
         self.motors[i].steady_voltage(self.motors[i].current_a(), 0.0)
     }
 
-    pub fn motor_outputs(&self) -> [MotorOutput; 3] {
-        self.motor
-    }
-
     pub fn plant(&self) -> &DeltaPlant {
         &self.plant
-    }
-
-    pub fn dt_s(&self) -> f64 {
-        self.dt_s
     }
 
     pub fn physics_steps(&self) -> u64 {
