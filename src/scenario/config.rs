@@ -303,8 +303,9 @@ impl Scenario {
         if !finite_pos(o.csv_rate_hz) {
             return Err(self.bad("outputs.csv_rate_hz", "must be > 0"));
         }
-        if !(o.tracking_window_s >= 0.0) || !finite_pos(o.recovery_band_mm) || !finite_pos(o.max_closure_mm) {
-            return Err(self.bad("outputs", "tracking_window_s must be >= 0; recovery_band_mm and max_closure_mm > 0"));
+        // (max_closure_mm is the machine's watchdog threshold, checked with it above)
+        if !(o.tracking_window_s >= 0.0) || !finite_pos(o.recovery_band_mm) {
+            return Err(self.bad("outputs", "tracking_window_s must be >= 0; recovery_band_mm > 0"));
         }
         if !finite_pos(o.rerun_rate_hz) {
             return Err(self.bad("outputs.rerun_rate_hz", "must be > 0"));
