@@ -101,6 +101,16 @@ const CASES: &[(&str, &[&str])] = &[
     ),
     ("geometry_error_too_large.toml", &["geometry_error_too_large.toml", "key `plant.rod_a_length_error_mm`", "within ±20"]),
     ("adrc_unknown_key.toml", &["adrc_unknown_key.toml", "line 57", "key `controller.fast.observer_bandwith_hz`", "unknown field"]),
+    ("model_calibration_missing.toml", &["no_such_calibration.toml", "cannot read"]),
+    (
+        "model_calibration_foreign_key.toml",
+        &["foreign_key.calibration.toml", "key `identified`", "calibrate does not identify", "encoder_offset_counts"],
+    ),
+    ("model_calibration_unknown_key.toml", &["unknown_key.calibration.toml", "rod_c_length_error_mm", "unknown field"]),
+    (
+        "model_calibration_wrong_encoders.toml",
+        &["model_calibration_wrong_encoders.toml", "key `model_calibration`", "good.calibration.toml", "identified on Arm encoders"],
+    ),
 ];
 
 #[test]

@@ -46,9 +46,27 @@ fn the_shipped_campaign_takes_a_millimetre_to_the_trackers_noise() {
     for f in ["calibration.toml", "report.md", "error_map.png", "error_map.svg", "singular_values.png", "singular_values.svg"] {
         assert!(dir.path().join(f).is_file(), "{f}");
     }
-    // the identified errors are a [plant] table a scenario can carry
-    let t: toml::Table = toml::from_str(&std::fs::read_to_string(dir.path().join("calibration.toml")).unwrap()).unwrap();
-    assert!(t["plant"]["upper_arm_length_error_mm"].as_array().is_some_and(|a| a.len() == 3));
+    // the calibration as the controller's model: the same step on the same machine
+    // ends where it was sent, on the physics, not where the nominal FK believes
+    let step = |calibration: Option<&std::path::Path>| {
+        let text = std::fs::read_to_string(root().join("scenarios/calibration.toml")).unwrap();
+        let head = match calibration {
+            Some(c) => format!("model_calibration = {:?}\n", c.display().to_string()),
+            None => String::new(),
+        };
+        let file = dir.path().join(if calibration.is_some() { "calibrated.toml" } else { "nominal.toml" });
+        let model = format!("model = {:?}\n", root().join("models/delta.urdf").display().to_string());
+        std::fs::write(&file, format!("{head}{model}{text}")).unwrap();
+        let o = Command::new(env!("CARGO_BIN_EXE_delta-twin")).args(["run", file.to_str().unwrap(), "--json"]).output().unwrap();
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+        let axes = &v["results"][0]["physics_axes"];
+        ["x", "y", "z"].map(|a| axes[a]["steady_state_error_mm"].as_f64().unwrap())
+    };
+    let (nominal, calibrated) = (step(None), step(Some(&dir.path().join("calibration.toml"))));
+    eprintln!("physics SSE (mm): nominal model {nominal:?}, calibrated model {calibrated:?}");
+    assert!(nominal.iter().any(|e| e.abs() > 0.2), "the nominal model misses by tenths of a millimetre: {nominal:?}");
+    assert!(calibrated.iter().all(|e| e.abs() <= 0.02), "the calibrated model reaches the target: {calibrated:?}");
 }
 
 #[test]
@@ -72,6 +90,26 @@ fn bad_calibration_tables_exit_2_naming_the_key() {
 }
 
 #[test]
+fn a_bad_study_table_exits_2_naming_the_key() {
+    let dir = tempfile::tempdir().unwrap();
+    let file = "tests/fixtures/bad/calibration_study_too_few_poses.toml";
+    let o = Command::new(env!("CARGO_BIN_EXE_delta-twin"))
+        .args(["calibrate", file, "--plants", "1", "--out", dir.path().join("s").to_str().unwrap()])
+        .current_dir(root())
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(
+        err.contains("calibration_study_too_few_poses.toml")
+            && err.contains("calibration.study.poses[0]")
+            && err.contains("fewer than the 27"),
+        "{err}"
+    );
+    assert!(!dir.path().join("s").exists(), "nothing written");
+}
+
+#[test]
 fn a_study_over_drawn_plants_does_not_depend_on_the_job_count() {
     let dir = tempfile::tempdir().unwrap();
     let run = |jobs: &str| {
@@ -90,4 +128,19 @@ fn a_study_over_drawn_plants_does_not_depend_on_the_job_count() {
     // drawn from the build tolerance, both plants calibrate to the tracker's noise
     assert_eq!(v["study"]["after_within_0_05_mm"].as_u64(), Some(2), "{v}");
     assert!(v["study"]["before_rms_mm"]["max"].as_f64().unwrap() > 0.2, "{v}");
+    // a noisier tracker identifies a worse model from the same campaign
+    let noise = v["study"]["by_tracker_noise_mm"].as_array().unwrap();
+    let at = |k: usize| noise[k][1]["max"].as_f64().unwrap();
+    assert!(at(0) < at(noise.len() - 1), "{noise:?}");
+    // the paper's step on each plant: the calibrated model takes the physics to the
+    // target where the nominal one misses it by the geometry's error
+    let step = v["study"]["experiments"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|e| e["experiment"] == "paper_step" && e["controller"] == "fuzzy_pid")
+        .unwrap();
+    let (nominal, calibrated) = (step["nominal_sse_mm"]["max"].as_f64().unwrap(), step["calibrated_sse_mm"]["max"].as_f64().unwrap());
+    eprintln!("paper step, fuzzy PID, |SSE| on the physics: nominal {nominal:.4} mm, calibrated {calibrated:.4} mm");
+    assert!(nominal > 0.2 && calibrated < 0.05, "{step}");
 }

@@ -147,7 +147,7 @@ pub fn measure(repeats: usize, library: Option<PathBuf>) -> Result<FmuBench> {
     let model = delta_twin_core::DeltaModel::load(&scenario.model_path())?;
     let settings = scenario.plant_settings();
     let dir = tempfile::tempdir().map_err(|e| Error::Runtime(format!("bench fmu: temporary folder: {e}")))?;
-    for (name, bytes) in resources(&scenario.model_path(), &settings)? {
+    for (name, bytes) in resources(&scenario.model_path(), None, &settings)? {
         std::fs::write(dir.path().join(name), bytes).map_err(|e| Error::Runtime(format!("bench fmu: {e}")))?;
     }
     let (mut session, mut fmu) = (f64::INFINITY, f64::INFINITY);

@@ -1,6 +1,6 @@
 //! `delta-twin calibrate FILE`: the file's `[calibration]` campaign on its true machine
 //! (`[plant]`), the identification, and its files: `calibration.toml` (the identified
-//! errors as a `[plant]` table), `report.md`, `error_map.png/svg`,
+//! errors, which a scenario loads with `model_calibration`), `report.md`, `error_map.png/svg`,
 //! `singular_values.png/svg`. The work is in `study/calibration.rs`.
 
 use std::fmt::Write as _;
@@ -8,8 +8,8 @@ use std::path::PathBuf;
 
 use crate::cli::print_json;
 use crate::outputs::atomic::write_bytes;
-use delta_twin_core::config::ScenarioFile;
-use delta_twin_core::study::calibration::{calibrate, over_plants, Accuracy, CalibrationReport};
+use delta_twin_core::config::{ModelCalibration, ScenarioFile};
+use delta_twin_core::study::calibration::{calibrate, over_plants, CalibrationReport, Spread, StudySummary};
 use delta_twin_core::{Error, Result};
 
 #[derive(Debug, clap::Args)]
@@ -19,7 +19,8 @@ pub struct CalibrateArgs {
     /// Output folder (default: out/calibrate/<scenario name>).
     #[arg(long, value_name = "DIR")]
     pub out: Option<PathBuf>,
-    /// A study: the campaign on N plants drawn from [uncertainty] instead of [plant] alone.
+    /// A study: the campaign on N plants drawn from [uncertainty] instead of [plant] alone,
+    /// with [calibration.study] (pose counts, tracker noises, experiments) on each.
     #[arg(long, value_name = "N")]
     pub plants: Option<usize>,
     /// Parallel plants (default: the available cores). Results do not depend on it.
@@ -43,10 +44,13 @@ pub fn run(args: CalibrateArgs) -> Result<()> {
     let report = calibrate(&s, &model, &c, &|k, r| file.bad(k, r)).map_err(|e| file.located(e))?;
     let out = args.out.unwrap_or_else(|| PathBuf::from("out/calibrate").join(s.display_name()));
     std::fs::create_dir_all(&out).map_err(|e| Error::Write { file: out.clone(), reason: e.to_string() })?;
-    let plant = toml::to_string(&report.calibrated).map_err(|e| Error::Runtime(e.to_string()))?;
-    let header =
-        format!("# Identified by `delta-twin calibrate {}`: the machine's errors as a [plant] table.\n[plant]\n", args.file.display());
-    write_bytes(&out.join("calibration.toml"), format!("{header}{plant}").as_bytes())?;
+    let header = format!(
+        "# Identified by `delta-twin calibrate {}`. A scenario loads it as its controller's model with\n\
+         # model_calibration = \"<this file>\" (the true plant stays the scenario's [plant]).\n",
+        args.file.display()
+    );
+    let calibration = ModelCalibration::of(&report.calibrated, s.sensors.encoder_location);
+    write_bytes(&out.join("calibration.toml"), calibration.to_toml(&header).as_bytes())?;
     write_bytes(&out.join("report.md"), markdown(&report, &args.file.display().to_string()).as_bytes())?;
     crate::plots::calibration::error_map(&out, &report.validation)?;
     crate::plots::calibration::singular_values(&out, &report.identifiability.singular_values)?;
@@ -128,44 +132,57 @@ fn study(
     std::fs::create_dir_all(&out).map_err(|e| Error::Write { file: out.clone(), reason: e.to_string() })?;
     let doc = serde_json::json!({ "keys": keys, "plants": plants });
     write_bytes(&out.join("plants.json"), (serde_json::to_string_pretty(&doc).unwrap_or_default() + "\n").as_bytes())?;
-    let rms = |f: fn(&delta_twin_core::study::calibration::PlantCalibration) -> Option<Accuracy>| -> Vec<f64> {
-        let mut v: Vec<f64> = plants.iter().filter_map(|p| f(p).map(|a| a.rms_mm)).collect();
-        v.sort_by(f64::total_cmp);
-        v
-    };
-    let (before, after) = (rms(|p| p.before), rms(|p| p.after));
-    let q = |v: &[f64], p: f64| v.get(((v.len().max(1) - 1) as f64 * p).round() as usize).copied().unwrap_or(f64::NAN);
-    let failed = plants.iter().filter(|p| p.failure.is_some()).count();
-    let within = after.iter().filter(|v| **v <= 0.05).count();
-    let summary = serde_json::json!({
-        "plants": n,
-        "failed": failed,
-        "before_rms_mm": { "p50": q(&before, 0.5), "p95": q(&before, 0.95), "max": q(&before, 1.0) },
-        "after_rms_mm": { "p50": q(&after, 0.5), "p95": q(&after, 0.95), "max": q(&after, 1.0) },
-        "after_within_0_05_mm": within,
-    });
+    let summary = StudySummary::of(&plants);
+    crate::plots::calibration::study(&out, &summary)?;
     if args.json {
         print_json(&serde_json::json!({ "study": summary, "out": out, "wall_s": started.elapsed().as_secs_f64() }));
     } else {
-        println!("calibrate over {n} plants ({failed} failed), validation RMS (mm):      p50      p95      max");
-        println!(
-            "  nominal model                                          {:>8.4} {:>8.4} {:>8.4}",
-            q(&before, 0.5),
-            q(&before, 0.95),
-            q(&before, 1.0)
-        );
-        println!(
-            "  calibrated model                                       {:>8.4} {:>8.4} {:>8.4}",
-            q(&after, 0.5),
-            q(&after, 0.95),
-            q(&after, 1.0)
-        );
-        println!(
-            "  {within} of {} plants within 0.05 mm RMS after; wrote plants.json in {} ({:.1} s)",
-            after.len(),
-            out.display(),
-            started.elapsed().as_secs_f64()
-        );
+        print!("{}", study_text(&summary));
+        println!("wrote plants.json and study.png/svg in {} ({:.1} s)", out.display(), started.elapsed().as_secs_f64());
     }
     Ok(())
+}
+
+fn study_text(s: &StudySummary) -> String {
+    let mut t = String::new();
+    let row = |t: &mut String, name: &str, v: &Spread| {
+        let _ = writeln!(t, "  {name:<44} {:>8.4} {:>8.4} {:>8.4}", v.p50, v.p95, v.max);
+    };
+    let _ = writeln!(t, "calibrate over {} plants ({} failed), validation RMS (mm):   p50      p95      max", s.plants, s.failed);
+    row(&mut t, "nominal model", &s.before_rms_mm);
+    row(&mut t, "calibrated model", &s.after_rms_mm);
+    let _ = writeln!(t, "  {} plants within 0.05 mm RMS after", s.after_within_0_05_mm);
+    if !s.by_poses.is_empty() {
+        let _ = writeln!(t, "calibrated, by the number of poses (same campaigns):");
+        for (n, v) in &s.by_poses {
+            row(&mut t, &format!("{n} poses"), v);
+        }
+    }
+    if !s.by_tracker_noise_mm.is_empty() {
+        let _ = writeln!(t, "calibrated, by the tracker's noise (1σ per axis):");
+        for (n, v) in &s.by_tracker_noise_mm {
+            row(&mut t, &format!("{:.3} mm", n), v);
+        }
+    }
+    if !s.experiments.is_empty() {
+        let _ = writeln!(t, "experiments on the physics platform (mm), nominal -> calibrated controller model:");
+        for e in &s.experiments {
+            let failed = if e.failed_runs > 0 { format!(" ({} failed runs)", e.failed_runs) } else { String::new() };
+            let rows = [
+                ("|SSE|", &e.nominal_sse_mm, &e.calibrated_sse_mm),
+                ("|end error|", &e.nominal_end_error_mm, &e.calibrated_end_error_mm),
+                ("tracking RMS", &e.nominal_tracking_rms_mm, &e.calibrated_tracking_rms_mm),
+            ];
+            for (what, n, k) in rows {
+                if n.n > 0 {
+                    let _ = writeln!(
+                        t,
+                        "  {:<18} {:<11} {what:<12} p50 {:.4} -> {:.4}, p95 {:.4} -> {:.4}, max {:.4} -> {:.4}{failed}",
+                        e.experiment, e.controller, n.p50, k.p50, n.p95, k.p95, n.max, k.max
+                    );
+                }
+            }
+        }
+    }
+    t
 }

@@ -35,14 +35,20 @@ pub fn run(target: ExportTarget) -> Result<()> {
     let ExportTarget::Fmu(args) = target;
     let path = args.scenario.clone().unwrap_or_else(crate::cli::default_scenario);
     let scenario = Scenario::load(&path)?;
-    let model = delta_twin_core::DeltaModel::load(&scenario.model_path())?;
+    let model = scenario.load_model()?;
     delta_twin_core::sim::check_plant(&model, &scenario)?;
     crate::outputs::atomic::check_destination(&args.out)?;
     let library = match args.library.or_else(package::default_library) {
         Some(l) => l,
         None => return Err(Error::Input("no libdelta_twin.so beside this binary: build the FMU library with `cargo build --release -p delta-twin-fmu`, or pass --library FILE".into())),
     };
-    let summary = package::write_fmu(&scenario.model_path(), &scenario.plant_settings(), &library, &args.out)?;
+    let summary = package::write_fmu(
+        &scenario.model_path(),
+        scenario.calibration_path().as_deref(),
+        &scenario.plant_settings(),
+        &library,
+        &args.out,
+    )?;
     if args.json {
         print_json(&summary);
     } else {

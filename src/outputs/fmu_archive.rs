@@ -30,7 +30,7 @@ pub struct FmuSummary {
 }
 
 /// Writes the archive to `out` (atomically: a failed export leaves an older one alone).
-pub fn write_fmu(model: &Path, settings: &PlantSettings, library: &Path, out: &Path) -> Result<FmuSummary> {
+pub fn write_fmu(model: &Path, calibration: Option<&Path>, settings: &PlantSettings, library: &Path, out: &Path) -> Result<FmuSummary> {
     let mut files: Vec<(String, Vec<u8>)> = vec![
         ("modelDescription.xml".into(), model_description(settings).into_bytes()),
         (
@@ -38,7 +38,7 @@ pub fn write_fmu(model: &Path, settings: &PlantSettings, library: &Path, out: &P
             std::fs::read(library).map_err(|e| Error::Read { file: library.to_path_buf(), reason: e.to_string() })?,
         ),
     ];
-    files.extend(resources(model, settings)?.into_iter().map(|(name, bytes)| (format!("resources/{name}"), bytes)));
+    files.extend(resources(model, calibration, settings)?.into_iter().map(|(name, bytes)| (format!("resources/{name}"), bytes)));
     crate::outputs::atomic::write_atomically(out, |tmp| {
         let fail = |e: &dyn std::fmt::Display| Error::Write { file: out.to_path_buf(), reason: e.to_string() };
         let file = std::fs::File::create(tmp).map_err(|e| fail(&e))?;

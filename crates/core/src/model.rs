@@ -4,13 +4,14 @@
 use std::path::{Path, PathBuf};
 
 use crate::error::Result;
-use crate::kinematics::{DeltaDynamics, DeltaKinematics};
+use crate::kinematics::{BuiltGeometry, DeltaDynamics, DeltaKinematics, GeometricErrors};
 use crate::robot::{load_mechanism, DeltaGeometry, DeltaMassModel, Mechanism};
 
 /// Path of the default model, relative to the repository root.
 pub const DEFAULT_MODEL: &str = "models/delta.urdf";
 
-/// The mechanism, its measured Delta geometry and lumped masses, and its kinematics.
+/// The mechanism, its measured Delta geometry and lumped masses, and its kinematics:
+/// the drawn Delta's closed form, or a calibrated machine's (`DeltaModel::calibrated`).
 #[derive(Debug, Clone)]
 pub struct DeltaModel {
     pub mechanism: Mechanism,
@@ -26,6 +27,15 @@ impl DeltaModel {
         let masses = DeltaMassModel::from_mechanism(&mechanism, &geometry);
         let kinematics = DeltaKinematics::new(&geometry);
         Ok(DeltaModel { mechanism, geometry, masses, kinematics })
+    }
+
+    /// This model with a calibration: the mechanism as drawn (the true plant is still
+    /// built from it), but IK, FK, the Jacobian and the dynamics of the machine with the
+    /// identified `errors`, read by encoders with the identified zero offsets (rad).
+    /// Err (key, reason) when the errors leave no assembly.
+    pub fn calibrated(&self, errors: &GeometricErrors, encoder_offset_rad: [f64; 3]) -> std::result::Result<Self, (String, String)> {
+        let built = BuiltGeometry::new(&self.mechanism, &self.geometry, errors, encoder_offset_rad)?;
+        Ok(DeltaModel { kinematics: DeltaKinematics::new(&self.geometry).with_built(built), ..self.clone() })
     }
 
     /// The closed-form dynamics of this model, with the reflected rotor inertias and a

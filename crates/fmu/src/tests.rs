@@ -43,13 +43,17 @@ struct Fmu {
 impl Fmu {
     /// The paper-step plant's files as an unpacked archive holds them.
     fn unpacked() -> Self {
+        Self::unpacked_from(&Scenario::load(&root().join("../../scenarios/paper_step.toml")).unwrap())
+    }
+
+    /// A scenario's plant (and its calibration) as an unpacked archive holds them.
+    fn unpacked_from(s: &Scenario) -> Self {
         let dir = tempfile::tempdir().unwrap();
-        let s = Scenario::load(&root().join("../../scenarios/paper_step.toml")).unwrap();
         let settings = s.plant_settings();
         let x = dir.path().join("x");
         std::fs::create_dir_all(x.join("resources")).unwrap();
         std::fs::write(x.join("modelDescription.xml"), model_description(&settings)).unwrap();
-        for (name, bytes) in resources(&s.model_path(), &settings).unwrap() {
+        for (name, bytes) in resources(&s.model_path(), s.calibration_path().as_deref(), &settings).unwrap() {
             std::fs::write(x.join("resources").join(name), bytes).unwrap();
         }
         Fmu { dir }
@@ -303,4 +307,31 @@ fn an_ideal_arm_encoder_reads_the_arm_through_the_play() {
     let (theta, arm, motor) = (r[0], r[1], r[2]);
     assert_eq!(theta, arm, "the arm encoder reads the arm");
     assert!((motor - arm).abs() > 0.5, "the motor side is {:.3}° from the arm", motor - arm);
+}
+
+/// A scenario's calibration travels with the FMU: its FK outputs are the calibrated
+/// machine's, so on a machine built off its drawing they read where the physics
+/// platform is, where the nominal model's miss it by tenths of a millimetre.
+#[test]
+fn the_fk_outputs_use_the_exported_calibration() {
+    let dir = tempfile::tempdir().unwrap();
+    let text = std::fs::read_to_string(root().join("../../scenarios/calibration.toml")).unwrap();
+    let nominal = Scenario::parse(&text, &root().join("../../scenarios/calibration.toml")).unwrap();
+    // the truth itself as the calibration: the FK outputs must then meet the physics
+    let calibration = delta_twin_core::config::ModelCalibration::of(&nominal.plant, nominal.sensors.encoder_location);
+    std::fs::write(dir.path().join("calibration.toml"), calibration.to_toml("")).unwrap();
+    let model =
+        format!("model = {:?}\nmodel_calibration = \"calibration.toml\"\n", root().join("../../models/delta.urdf").display().to_string());
+    let calibrated = Scenario::parse(&format!("{model}{text}"), &dir.path().join("calibrated.toml")).unwrap();
+    let miss = |s: &Scenario| {
+        let fmu = Fmu::unpacked_from(s);
+        let i = Instance::initialized(&fmu);
+        assert_eq!(i.step(0.0, 0.2), OK, "{:?}", i.messages());
+        let v = i.reals(&[Var::X, Var::Y, Var::Z, Var::XFk, Var::YFk, Var::ZFk]);
+        ((v[0] - v[3]).powi(2) + (v[1] - v[4]).powi(2) + (v[2] - v[5]).powi(2)).sqrt()
+    };
+    let (without, with) = (miss(&nominal), miss(&calibrated));
+    eprintln!("FK output vs physics platform: nominal model {without:.4} mm, calibrated {with:.4} mm");
+    assert!(without > 0.2, "the nominal FK must miss the built machine: {without} mm");
+    assert!(with < 0.005, "the calibrated FK must meet it: {with} mm");
 }

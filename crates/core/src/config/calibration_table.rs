@@ -52,6 +52,21 @@ pub struct CalibrationSection {
     /// Each pose: reached in `move_s`, then held `dwell_s` and measured at its end.
     pub move_s: f64,
     pub dwell_s: f64,
+    /// What `calibrate --plants` adds on each plant.
+    pub study: CalibrationStudy,
+}
+
+/// `[calibration.study]`: for `calibrate --plants`, the same campaign identified again
+/// from its first `poses` and read by trackers of other noise, and scenarios (the
+/// paper's experiments) run on each plant with the nominal and the calibrated model.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, Default)]
+#[serde(deny_unknown_fields, default)]
+pub struct CalibrationStudy {
+    pub poses: Vec<usize>,
+    pub tracker_noise_mm: Vec<f64>,
+    /// Scenario files (relative to this file), run on each plant's machine: its
+    /// `[plant]` and `[sensors]` replace theirs.
+    pub experiments: Vec<std::path::PathBuf>,
 }
 
 /// The keys `calibrate` can identify: the geometric errors and the homing offsets.
@@ -80,6 +95,7 @@ impl Default for CalibrationSection {
             grid: PoseGrid::default(),
             move_s: 0.4,
             dwell_s: 0.6,
+            study: CalibrationStudy::default(),
         }
     }
 }

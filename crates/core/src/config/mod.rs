@@ -2,13 +2,15 @@
 //! value reported at its file, line, column and key. Nothing here runs anything.
 
 mod calibration_table;
+mod model_calibration;
 mod scenario;
 mod scenario_file;
 mod study_tables;
 mod toml_error;
 
 pub use crate::control::LoopMode;
-pub use calibration_table::{CalibrationSection, PoseGrid, PoseSelection, CALIBRATION_KEYS};
+pub use calibration_table::{CalibrationSection, CalibrationStudy, PoseGrid, PoseSelection, CALIBRATION_KEYS};
+pub use model_calibration::ModelCalibration;
 pub use scenario::{same_file, ControlSection, OutputSection, Scenario};
 pub use scenario_file::ScenarioFile;
 pub use study_tables::*;

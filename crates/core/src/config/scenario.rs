@@ -90,6 +90,10 @@ pub struct Scenario {
     pub description: Option<String>,
     /// URDF model, relative to the scenario file (default: models/delta.urdf).
     pub model: Option<PathBuf>,
+    /// A calibration file from `calibrate` (relative to the scenario file): the
+    /// controller's model becomes the calibrated machine; the true plant is unchanged.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub model_calibration: Option<PathBuf>,
     pub duration_s: f64,
     #[serde(default)]
     pub payload_kg: f64,
@@ -246,8 +250,9 @@ impl Scenario {
             }
         }
         for (key, out) in [("outputs.csv", &o.csv), ("outputs.rerun", &o.rerun)] {
-            if out.as_ref().is_some_and(|p| same_file(p, &self.source) || same_file(p, &self.model_path())) {
-                return Err(self.bad(key, "would overwrite an input file (the scenario or the model)"));
+            let inputs = [Some(self.source.clone()), Some(self.model_path()), self.calibration_path()];
+            if out.as_ref().is_some_and(|p| inputs.iter().flatten().any(|i| same_file(p, i))) {
+                return Err(self.bad(key, "would overwrite an input file (the scenario, the model or its calibration)"));
             }
         }
         if let Some(l) = &self.lamp {
@@ -262,6 +267,32 @@ impl Scenario {
             Some(m) if m.is_absolute() => m.clone(),
             Some(m) => self.source.parent().unwrap_or(Path::new(".")).join(m),
             None => crate::model::DeltaModel::default_path_near(self.source.parent().unwrap_or(Path::new("."))),
+        }
+    }
+
+    /// The calibration file's path, relative to the scenario file.
+    pub fn calibration_path(&self) -> Option<PathBuf> {
+        self.model_calibration.as_ref().map(|c| {
+            if c.is_absolute() {
+                c.clone()
+            } else {
+                self.source.parent().unwrap_or(Path::new(".")).join(c)
+            }
+        })
+    }
+
+    /// The controller's model: the URDF, calibrated when `model_calibration` names a file.
+    pub fn load_model(&self) -> Result<crate::model::DeltaModel> {
+        let model = crate::model::DeltaModel::load(&self.model_path())?;
+        match self.calibration_path() {
+            None => Ok(model),
+            Some(path) => {
+                let c = super::ModelCalibration::load(&path)?;
+                c.apply(&model, self.sensors.encoder_location).map_err(|(k, r)| match k.as_str() {
+                    "encoder_location" => self.bad("model_calibration", format!("{}: {r}", path.display())),
+                    _ => Error::Scenario { file: path.clone(), location: String::new(), key: k, reason: r },
+                })
+            }
         }
     }
 

@@ -42,13 +42,16 @@ impl ScenarioFile {
         }
     }
 
-    /// The file's table with `edit` applied and the model by absolute path (so the
-    /// written scenario runs from any folder), as TOML text.
+    /// The file's table with `edit` applied and the model (and its calibration) by
+    /// absolute path (so the written scenario runs from any folder), as TOML text.
     pub fn variant(&self, model: &Path, edit: impl FnOnce(&mut toml::Table) -> Result<()>) -> Result<String> {
         let mut doc = self.document.clone();
         edit(&mut doc)?;
-        let model = model.canonicalize().unwrap_or_else(|_| model.to_path_buf());
-        doc.insert("model".into(), toml::Value::String(model.display().to_string()));
+        let absolute = |p: &Path| p.canonicalize().unwrap_or_else(|_| p.to_path_buf()).display().to_string();
+        doc.insert("model".into(), toml::Value::String(absolute(model)));
+        if let Some(c) = self.scenario.calibration_path() {
+            doc.insert("model_calibration".into(), toml::Value::String(absolute(&c)));
+        }
         toml::to_string(&doc).map_err(|e| Error::Runtime(e.to_string()))
     }
 }

@@ -5,7 +5,7 @@
 use std::fmt::Write as _;
 use std::path::Path;
 
-use super::parameters::{MODEL_FILE, PLANT_FILE};
+use super::parameters::{CALIBRATION_FILE, MODEL_FILE, PLANT_FILE};
 use super::variables::{guid, Causality, Kind, UNITS, VARIABLES};
 use crate::error::{Error, Result};
 use crate::plant::PlantSettings;
@@ -105,14 +105,19 @@ fn read(p: &Path) -> Result<Vec<u8>> {
     std::fs::read(p).map_err(|e| Error::Read { file: p.to_path_buf(), reason: e.to_string() })
 }
 
-/// The files of `resources/` (name inside it, bytes): the model and the plant it runs.
-pub fn resources(model: &Path, settings: &PlantSettings) -> Result<Vec<(String, Vec<u8>)>> {
+/// The files of `resources/` (name inside it, bytes): the model, the calibration its
+/// FK outputs use (if any), and the plant it runs.
+pub fn resources(model: &Path, calibration: Option<&Path>, settings: &PlantSettings) -> Result<Vec<(String, Vec<u8>)>> {
     let plant = toml::to_string(settings).map_err(|e| Error::Runtime(format!("{PLANT_FILE}: {e}")))?;
-    Ok(vec![
-        (MODEL_FILE.into(), read(model)?),
-        (
-            PLANT_FILE.into(),
-            format!("# the plant this FMU runs; FMU parameters apply on top (keys as in a scenario)\n{plant}").into_bytes(),
-        ),
-    ])
+    let calibration = calibration.map(|c| read(c).map(|bytes| (CALIBRATION_FILE.to_string(), bytes))).transpose()?;
+    Ok(calibration
+        .into_iter()
+        .chain([
+            (MODEL_FILE.into(), read(model)?),
+            (
+                PLANT_FILE.into(),
+                format!("# the plant this FMU runs; FMU parameters apply on top (keys as in a scenario)\n{plant}").into_bytes(),
+            ),
+        ])
+        .collect())
 }

@@ -8,5 +8,5 @@ mod parameters;
 mod variables;
 
 pub use description::{model_description, resources, LOG_CALLS, LOG_ERROR, MODEL_IDENTIFIER, PLATFORM};
-pub use parameters::{FmuParameters, Runtime, MODEL_FILE, PLANT_FILE};
+pub use parameters::{FmuParameters, Runtime, CALIBRATION_FILE, MODEL_FILE, PLANT_FILE};
 pub use variables::{guid, Causality, Kind, Values, Var, Variable, UNITS, VARIABLES};

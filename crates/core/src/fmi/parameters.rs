@@ -12,6 +12,8 @@ use crate::plant::{PlantSession, PlantSettings, TruePlant};
 /// The files `export fmu` writes into `resources/`.
 pub const MODEL_FILE: &str = "delta.urdf";
 pub const PLANT_FILE: &str = "plant.toml";
+/// The calibration the FK outputs use, when the exported scenario names one.
+pub const CALIBRATION_FILE: &str = "calibration.toml";
 
 /// The FMU parameters, as one value to compare: a change rebuilds the plant.
 #[derive(Debug, Clone, PartialEq)]
@@ -136,6 +138,14 @@ impl Runtime {
         let text = std::fs::read_to_string(&path).map_err(|e| format!("{}: cannot read: {e}", path.display()))?;
         let baked: PlantSettings = toml::from_str(&text).map_err(|e| format!("{}: {e}", path.display()))?;
         baked.validate().map_err(|(k, r)| format!("{}: {k}: {r}", path.display()))?;
+        let calibration = resources.join(CALIBRATION_FILE);
+        let model = match calibration.is_file() {
+            false => model,
+            true => crate::config::ModelCalibration::load(&calibration)
+                .map_err(|e| e.to_string())?
+                .apply(&model, baked.sensors.encoder_location)
+                .map_err(|(k, r)| format!("{}: {k}: {r}", calibration.display()))?,
+        };
         let session = Self::build(&model, &baked, params)?;
         Ok(Runtime { model, baked, built_from: params.clone(), session })
     }

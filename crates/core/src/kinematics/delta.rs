@@ -8,9 +8,12 @@
 //!   A cos θ + B sin θ = C,  A = 2 Lb (q·u_i),  B = −2 Lb q_z,  C = |q|² + Lb² − La².
 //! With ρ = √(A² + B²) and α = atan2(B, A): θ = α ± acos(C / ρ).
 
+use std::sync::Arc;
+
 use nalgebra::{Matrix3, Vector3};
 use serde::Serialize;
 
+use super::built_geometry::BuiltGeometry;
 use crate::robot::DeltaGeometry;
 
 /// Which of the two IK solutions of an arm.
@@ -50,6 +53,9 @@ pub struct DeltaKinematics {
     pub home: Vector3<f64>,
     /// The radial unit vector of each arm, (cos φ_i, sin φ_i, 0), worked out once.
     radial: [Vector3<f64>; 3],
+    /// The machine as built, when it is not the drawn Delta: IK, FK and the Jacobian
+    /// then answer for it (`built_geometry.rs`); the closed form stays its first guess.
+    built: Option<Arc<BuiltGeometry>>,
 }
 
 /// One arm at an angle θ: its forearm sphere's centre C(θ) and ∂C/∂θ, from one sine
@@ -73,7 +79,19 @@ impl DeltaKinematics {
             phi,
             home: g.home(),
             radial: phi.map(|f| Vector3::new(f.cos(), f.sin(), 0.0)),
+            built: None,
         }
+    }
+
+    /// The same Delta as built with `built`'s errors and encoder offsets.
+    pub fn with_built(mut self, built: BuiltGeometry) -> Self {
+        self.built = Some(Arc::new(built));
+        self
+    }
+
+    /// The machine as built, if it is not the drawn Delta.
+    pub fn built(&self) -> Option<&BuiltGeometry> {
+        self.built.as_deref()
     }
 
     pub(crate) fn radial(&self, i: usize) -> Vector3<f64> {
@@ -129,14 +147,23 @@ impl DeltaKinematics {
         Ok(if t1.cos() >= t2.cos() { (t1, t2) } else { (t2, t1) })
     }
 
-    /// IK on the chosen branch for all three arms.
+    /// IK on the chosen branch for all three arms; on a built machine, the elbow-out
+    /// branch is its own (the elbow-in one stays the drawn Delta's).
     pub fn ik_branch(&self, p: &Vector3<f64>, branch: Branch) -> Result<[f64; 3], Unreachable> {
         let mut theta = [0.0; 3];
         for (i, t) in theta.iter_mut().enumerate() {
             let (out, inn) = self.ik_arm(i, p)?;
             *t = if branch == Branch::ElbowOut { out } else { inn };
         }
-        Ok(theta)
+        match (&self.built, branch) {
+            (Some(b), Branch::ElbowOut) => b.ik(self, p, theta).ok_or_else(|| Unreachable {
+                arm: 1,
+                point_mm: [p.x * 1e3, p.y * 1e3, p.z * 1e3],
+                out_of_reach_mm: 0.0,
+                how: "the built geometry's IK does not converge there (the edge of its reach)".into(),
+            }),
+            _ => Ok(theta),
+        }
     }
 
     /// Elbow-out IK (the assembled mechanism), base-frame point in metres.
@@ -168,8 +195,20 @@ impl DeltaKinematics {
         self.arm_at(i, theta).centre
     }
 
-    /// FK: intersection of the three spheres |P − C_i| = La, the solution below the base.
+    /// FK: the platform at the angles `theta`; on a built machine, its six-rod FK.
     pub fn fk(&self, theta: &[f64; 3]) -> Result<Vector3<f64>, NoAssembly> {
+        match &self.built {
+            None => self.fk_drawn(theta),
+            Some(b) => b.fk(self, theta).ok_or_else(|| NoAssembly {
+                theta_deg: theta.map(f64::to_degrees),
+                reason: "the built geometry's rods do not close there".into(),
+            }),
+        }
+    }
+
+    /// The drawn Delta's FK: intersection of the three spheres |P − C_i| = La, the
+    /// solution below the base.
+    pub fn fk_drawn(&self, theta: &[f64; 3]) -> Result<Vector3<f64>, NoAssembly> {
         self.fk_of(theta, &self.arms_at(theta))
     }
 
@@ -205,8 +244,8 @@ impl DeltaKinematics {
         Ok(if p1.z <= p2.z { p1 } else { p2 })
     }
 
-    /// Ṗ = J θ̇ at the configuration (θ, P). Rows of J_x are (P − C_i)ᵀ and
-    /// J_θ is diagonal with (P − C_i)·∂C_i/∂θ_i, so J = J_x⁻¹ J_θ.
+    /// The drawn Delta's Ṗ = J θ̇ at the configuration (θ, P). Rows of J_x are
+    /// (P − C_i)ᵀ and J_θ is diagonal with (P − C_i)·∂C_i/∂θ_i, so J = J_x⁻¹ J_θ.
     pub fn jacobian_parts(&self, theta: &[f64; 3], p: &Vector3<f64>) -> (Matrix3<f64>, Matrix3<f64>) {
         Self::jacobian_parts_of(&self.arms_at(theta), p)
     }
@@ -223,14 +262,28 @@ impl DeltaKinematics {
         (jx, jt)
     }
 
-    /// Platform velocity per joint rate. None at a singular configuration.
+    /// Platform velocity per joint rate. None at a singular configuration. A built
+    /// machine's is its FK's derivative (`p` is then unused).
     pub fn jacobian(&self, theta: &[f64; 3], p: &Vector3<f64>) -> Option<Matrix3<f64>> {
-        let (jx, jt) = self.jacobian_parts(theta, p);
-        jx.try_inverse().map(|inv| inv * jt)
+        match &self.built {
+            None => {
+                let (jx, jt) = self.jacobian_parts(theta, p);
+                jx.try_inverse().map(|inv| inv * jt)
+            }
+            Some(b) => b.jacobian(self, theta),
+        }
     }
 
-    /// Joint rates per platform velocity: J⁻¹ = J_θ⁻¹ J_x. None at a singular configuration.
+    /// Joint rates per platform velocity. None at a singular configuration.
     pub fn inverse_jacobian(&self, theta: &[f64; 3], p: &Vector3<f64>) -> Option<Matrix3<f64>> {
+        match &self.built {
+            None => self.inverse_jacobian_drawn(theta, p),
+            Some(b) => b.jacobian(self, theta)?.try_inverse(),
+        }
+    }
+
+    /// The drawn Delta's J⁻¹ = J_θ⁻¹ J_x.
+    pub fn inverse_jacobian_drawn(&self, theta: &[f64; 3], p: &Vector3<f64>) -> Option<Matrix3<f64>> {
         let (jx, jt) = self.jacobian_parts(theta, p);
         jt.try_inverse().map(|inv| inv * jx)
     }

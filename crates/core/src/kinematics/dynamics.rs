@@ -58,6 +58,9 @@ impl DeltaDynamics {
     /// Position, velocity, Jacobian and the bias acceleration A⁻¹ b at (θ, θ̇).
     pub fn motion(&self, theta: &[f64; 3], rate: &[f64; 3]) -> Option<PlatformMotion> {
         let k = &self.kinematics;
+        if k.built().is_some() {
+            return self.built_motion(theta, rate);
+        }
         let arms = k.arms_at(theta);
         let p = k.fk_of(theta, &arms).ok()?;
         let (jx, jt) = DeltaKinematics::jacobian_parts_of(&arms, &p);
@@ -73,6 +76,26 @@ impl DeltaDynamics {
             b[i] = rel.dot(&ddc) * rate[i] * rate[i] - slip.norm_squared();
         }
         Some(PlatformMotion { position: p, velocity, jacobian, bias_acceleration: jx_inv * b })
+    }
+
+    /// The same on a machine as built, from its FK p(θ): J by FK's central difference,
+    /// and the bias acceleration p̈ at θ̈ = 0, the second derivative of p along θ̇, by
+    /// a central second difference over 1 mrad of the motion.
+    fn built_motion(&self, theta: &[f64; 3], rate: &[f64; 3]) -> Option<PlatformMotion> {
+        let k = &self.kinematics;
+        let position = k.fk(theta).ok()?;
+        let jacobian = k.jacobian(theta, &position)?;
+        let w = Vector3::from(*rate);
+        let velocity = jacobian * w;
+        let speed = w.amax();
+        let bias_acceleration = if speed > 0.0 {
+            let s = 1e-3 / speed;
+            let at = |sign: f64| k.fk(&[0, 1, 2].map(|i| theta[i] + sign * s * rate[i])).ok();
+            (at(1.0)? - 2.0 * position + at(-1.0)?) / (s * s)
+        } else {
+            Vector3::zeros()
+        };
+        Some(PlatformMotion { position, velocity, jacobian, bias_acceleration })
     }
 
     /// M(θ) = diag(I_arm) + m_p JᵀJ.

@@ -1,5 +1,6 @@
 //! The fast surrogate mechanism: the closed-form dynamics of the *true* plant
-//! (Codourey's model on the `[plant]`-deviated masses and friction, the true payload)
+//! (Codourey's model on the `[plant]`-deviated masses, friction and geometry, the true
+//! payload; a machine with geometric errors moves its platform by its six-rod FK)
 //! integrated by RK4 at the physics step, with joint torques and a platform force in
 //! and joint angles, rates and the platform position out. It has no loops to close,
 //! so it reports no closure residual.
@@ -38,7 +39,7 @@ impl AnalyticPlant {
         let friction = [0, 1, 2].map(|i| ShoulderFriction::of(&truth.mechanism.joint_friction(model.geometry.arms[i].shoulder_joint)));
         let theta = [0, 1, 2].map(|i| model.geometry.arms[i].theta_home_rad);
         AnalyticPlant {
-            dynamics: DeltaDynamics::new(&model.kinematics, &truth.masses, reflected, truth.payload_kg),
+            dynamics: DeltaDynamics::new(&truth.kinematics, &truth.masses, reflected, truth.payload_kg),
             friction,
             theta,
             rate: [0.0; 3],
@@ -46,9 +47,13 @@ impl AnalyticPlant {
             platform_force: Vector3::zeros(),
             dt_s,
             time_s: 0.0,
-            home: model.kinematics.home,
+            // the built machine's platform starts where its rods close, not at the drawn home
+            home: match truth.kinematics.built() {
+                Some(_) => truth.mechanism.links[model.geometry.platform_link].zero_pose.translation.vector,
+                None => model.kinematics.home,
+            },
             platform_links: model.mechanism.subtree(model.geometry.platform_link),
-            zero_poses: model.mechanism.links.iter().map(|l| l.zero_pose).collect(),
+            zero_poses: truth.mechanism.links.iter().map(|l| l.zero_pose).collect(),
         }
     }
 

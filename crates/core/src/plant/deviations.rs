@@ -104,7 +104,7 @@ pub struct PlantSection {
     /// Scale on the shoulders' static (breakaway) friction, on top of the Coulomb scale.
     #[serde(default = "one")]
     pub static_friction_scale: PerArm,
-    /// The machine as built, not as drawn (`true_geometry.rs`): each upper arm's length
+    /// The machine as built, not as drawn (`kinematics/geometric_errors.rs`): each upper arm's length
     /// from the shoulder axis to its elbow balls (mm).
     #[serde(default = "zero")]
     pub upper_arm_length_error_mm: PerArm,
@@ -205,6 +205,22 @@ impl PlantSection {
             "encoder_offset_counts" => &mut self.encoder_offset_counts,
             _ => return None,
         })
+    }
+
+    /// The geometric errors in SI, for the mechanism's re-assembly.
+    pub fn geometric_errors(&self) -> crate::kinematics::GeometricErrors {
+        let mm = |v: &PerArm| v.values().map(|x| x * 1e-3);
+        let deg = |v: &PerArm| v.values().map(f64::to_radians);
+        crate::kinematics::GeometricErrors {
+            upper_arm_length_m: mm(&self.upper_arm_length_error_mm),
+            rod_a_length_m: mm(&self.rod_a_length_error_mm),
+            rod_b_length_m: mm(&self.rod_b_length_error_mm),
+            shoulder_radius_m: mm(&self.shoulder_radius_error_mm),
+            shoulder_angle_rad: deg(&self.shoulder_angle_error_deg),
+            shoulder_height_m: mm(&self.shoulder_height_error_mm),
+            shoulder_tilt_rad: deg(&self.shoulder_tilt_error_deg),
+            platform_joint_radius_m: mm(&self.platform_joint_radius_error_mm),
+        }
     }
 
     /// True when the machine is built to its drawing.

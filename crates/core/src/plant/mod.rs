@@ -20,7 +20,6 @@ mod rapier;
 pub mod seed;
 mod session;
 mod settings;
-mod true_geometry;
 mod true_plant;
 mod watchdog;
 
@@ -39,6 +38,5 @@ pub use physics::{Engine, Formulation, PhysicsConfig};
 pub use rapier::{combine, placements, MassPart, MechanismPlant, PlantExtras};
 pub use session::{Drive, PlantInputs, PlantOutputs, PlantSession, StepError};
 pub use settings::{EncoderLocation, PlantSettings, SensorSettings};
-pub use true_geometry::TrueGeometry;
 pub use true_plant::TruePlant;
 pub use watchdog::Watchdog;

@@ -97,7 +97,8 @@ pub struct PlantOutputs {
     pub gear_torque_nm: [f64; 3],
     /// The last physics step's motor outputs (voltage applied, current, joint torque).
     pub motor: [MotorOutput; 3],
-    /// FK of the encoder reading with the nominal kinematics; NaN where FK fails.
+    /// FK of the encoder reading with the controller's (nominal or calibrated) kinematics;
+    /// NaN where FK fails.
     pub platform_fk_m: [f64; 3],
     /// The physics platform body.
     pub platform_m: [f64; 3],
@@ -146,7 +147,7 @@ impl PlantSession {
         let mut motors: Vec<DcMotor> = truth.actuators.iter().map(DcMotor::new).collect();
         let home = plant.theta();
         let hold =
-            statics::holding_torques(&model.kinematics, &truth.masses, &home, truth.payload_kg, Vector3::zeros()).unwrap_or([0.0; 3]);
+            statics::holding_torques(&truth.kinematics, &truth.masses, &home, truth.payload_kg, Vector3::zeros()).unwrap_or([0.0; 3]);
         let joint_torque_per_amp = [0, 1, 2].map(|i| truth.actuators[i].joint_torque_per_amp());
         for i in 0..3 {
             motors[i].set_current(hold[i] / joint_torque_per_amp[i]);

@@ -31,6 +31,23 @@ pub enum EncoderLocation {
     Arm,
 }
 
+impl EncoderLocation {
+    /// The arm angle (rad) one count of these encoders stands for, per actuator: the
+    /// motor's encoder through its gear, or the arm's own. Infinite where the URDF has
+    /// no such encoder.
+    pub fn rad_per_count(self, actuators: &[crate::robot::ActuatorSpec]) -> [f64; 3] {
+        [0, 1, 2].map(|i| {
+            let a = &actuators[i];
+            let counts = match (self, &a.encoder, &a.arm_encoder) {
+                (EncoderLocation::Motor, Some(e), _) => e.counts_per_motor_rev as f64 * a.gearhead.ratio,
+                (EncoderLocation::Arm, _, Some(e)) => e.counts_per_rev as f64,
+                _ => f64::INFINITY,
+            };
+            std::f64::consts::TAU / counts
+        })
+    }
+}
+
 impl Default for SensorSettings {
     fn default() -> Self {
         SensorSettings { encoder: true, noise_counts: 0.0, seed: 1, encoder_location: EncoderLocation::Motor }

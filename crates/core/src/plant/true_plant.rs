@@ -5,6 +5,7 @@
 use nalgebra::Point3;
 
 use super::delta_io::DeltaIo;
+use crate::kinematics::{assemble, BuiltGeometry, DeltaKinematics};
 use crate::model::DeltaModel;
 use crate::plant::{DrivetrainModel, EncoderLocation, PlantSection, SensorSettings};
 use crate::plant::{Encoder, MechanismPlant, PhysicsConfig, PlantExtras};
@@ -17,6 +18,10 @@ pub struct TruePlant {
     pub mechanism: Mechanism,
     /// The masses of that mechanism, as the statics sees them (for the initial rest state).
     pub masses: DeltaMassModel,
+    /// That mechanism's kinematics: the drawn Delta's closed form, or the machine as
+    /// built when `[plant]` has geometric errors (the analytic engine and the rest
+    /// state read it; the controller never does).
+    pub kinematics: DeltaKinematics,
     /// Everything on the platform: the known payload plus the unknown one.
     pub payload_kg: f64,
     payload_at: Point3<f64>,
@@ -40,7 +45,7 @@ impl TruePlant {
                 dev.check_static_friction(i, s.static_nm, f.coulomb_nm)?;
             }
         }
-        super::true_geometry::deviate(&mut model.mechanism.clone(), &model.geometry, dev)
+        assemble(&mut model.mechanism.clone(), &model.geometry, &dev.geometric_errors())
     }
 
     /// Checks that the sensors the settings ask for exist on the model; returns (key
@@ -129,12 +134,19 @@ impl TruePlant {
             .collect();
         // errors `check` found assemblable; one that is not leaves the loops open, which
         // the watchdog reports as the run's failure
-        let _ = super::true_geometry::deviate(&mut mechanism, g, dev);
+        let errors = dev.geometric_errors();
+        let mut kinematics = DeltaKinematics::new(g);
+        if assemble(&mut mechanism, g, &errors).is_ok() && !errors.is_zero() {
+            if let Ok(built) = BuiltGeometry::assembled(mechanism.clone(), g, &errors, [0.0; 3]) {
+                kinematics = kinematics.with_built(built);
+            }
+        }
         let masses = DeltaMassModel::from_mechanism(&mechanism, g);
         let at = dev.unknown_payload_offset_mm.map(|v| v * 1e-3);
         TruePlant {
             mechanism,
             masses,
+            kinematics,
             payload_kg: known_payload_kg + dev.unknown_payload_kg,
             payload_at: Point3::new(at[0], at[1], at[2]),
             unknown_kg: dev.unknown_payload_kg,
@@ -172,8 +184,15 @@ impl TruePlant {
     /// The platform's pose (base frame) on the machine as built with its shoulders at
     /// `theta` (rad): the true machine's forward kinematics, independent of the physics.
     pub fn platform_pose(&self, model: &DeltaModel, theta: &[f64; 3]) -> Option<nalgebra::Isometry3<f64>> {
-        let g = super::TrueGeometry::of(&self.mechanism, &model.geometry)?;
-        g.platform_pose(&self.mechanism, theta, &self.mechanism.links[model.geometry.platform_link].zero_pose)
+        match self.kinematics.built() {
+            Some(b) => b.platform_pose(&self.kinematics, theta),
+            // the drawn Delta's platform only translates
+            None => {
+                let zero = self.mechanism.links[model.geometry.platform_link].zero_pose;
+                let p = self.kinematics.fk(theta).ok()?;
+                Some(nalgebra::Isometry3::from_parts(nalgebra::Translation3::from(p), zero.rotation))
+            }
+        }
     }
 
     /// The arm's inertia a rigid gear adds (the reflected rotor); none for a compliant gear.

@@ -34,7 +34,7 @@ use crate::plant::TruePlant;
 /// Returns the model the runs use.
 pub fn prepare(scenario: &mut Scenario) -> Result<DeltaModel> {
     scenario.validate()?;
-    let model = DeltaModel::load(&scenario.model_path())?;
+    let model = scenario.load_model()?;
     scenario.trajectory.set_tool_offset(model.geometry.tool_offset(&model.mechanism));
     check_reachability(&model, scenario)?;
     check_plant(&model, scenario)?;
@@ -43,16 +43,7 @@ pub fn prepare(scenario: &mut Scenario) -> Result<DeltaModel> {
 
 /// Checks the `[plant]` deviations and the `[sensors]` against the model; names the key.
 pub fn check_plant(model: &DeltaModel, s: &Scenario) -> Result<()> {
-    let plant = TruePlant::check(model, &s.plant).map_err(|(k, r)| (format!("plant.{k}"), r)).and_then(|()| {
-        // the closed-form surrogate is the drawn Delta; the built one is rapier's alone
-        match (s.physics.engine, s.plant.has_exact_geometry()) {
-            (crate::plant::Engine::Analytic, false) => Err((
-                "physics.engine".into(),
-                "the analytic engine simulates the Delta as drawn; geometric errors in [plant] need engine = \"rapier\"".into(),
-            )),
-            _ => Ok(()),
-        }
-    });
+    let plant = TruePlant::check(model, &s.plant).map_err(|(k, r)| (format!("plant.{k}"), r));
     let sensors = || TruePlant::check_sensors(model, &s.sensors).map_err(|(k, r)| (format!("sensors.{k}"), r));
     plant.and_then(|()| sensors()).map_err(|(key, reason)| Error::Scenario { file: s.source.clone(), location: String::new(), key, reason })
 }

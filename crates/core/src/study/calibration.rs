@@ -23,10 +23,11 @@ use rand::{Rng, RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use serde::Serialize;
 
+pub use super::calibration_summary::{ExperimentSummary, Spread, StudySummary};
 use crate::config::{CalibrationSection, PoseSelection, Scenario, CALIBRATION_KEYS};
 use crate::error::{Error, Result};
 use crate::model::DeltaModel;
-use crate::plant::{standard_normal, EncoderLocation, PlantSection, TruePlant};
+use crate::plant::{standard_normal, EncoderLocation, PlantSection};
 use crate::signals::{TrajectorySpec, WaypointsSpec};
 use crate::sim::{prepare, Frame, Runner};
 
@@ -48,6 +49,17 @@ pub struct Measurement {
     pub tracker_m: [f64; 3],
     /// The truth, for the report only: where the platform was.
     pub platform_m: [f64; 3],
+    /// The tracker's noise per unit σ (standard normal draws), so the same campaign
+    /// can be read by a tracker of another σ.
+    pub noise_unit: [f64; 3],
+}
+
+impl Measurement {
+    /// The same pose measured by a tracker of noise `sigma_m` (1σ per axis).
+    pub fn with_tracker_noise(&self, sigma_m: f64) -> Self {
+        let tracker = Vector3::from(self.platform_m) + Vector3::from(self.noise_unit) * sigma_m;
+        Measurement { tracker_m: tracker.into(), ..*self }
+    }
 }
 
 /// The parameters `[calibration] parameters` names, in order; (key, reason) for a bad one.
@@ -103,29 +115,24 @@ pub struct GeometryModel<'a> {
 
 impl<'a> GeometryModel<'a> {
     pub fn new(model: &'a DeltaModel, location: EncoderLocation) -> Self {
-        let rad_per_count = [0, 1, 2].map(|i| {
-            let a = &model.mechanism.actuators[i];
-            let counts = match (location, &a.encoder, &a.arm_encoder) {
-                (EncoderLocation::Motor, Some(e), _) => e.counts_per_motor_rev as f64 * a.gearhead.ratio,
-                (EncoderLocation::Arm, _, Some(e)) => e.counts_per_rev as f64,
-                _ => f64::INFINITY,
-            };
-            std::f64::consts::TAU / counts
-        });
-        GeometryModel { model, rad_per_count }
+        GeometryModel { model, rad_per_count: location.rad_per_count(&model.mechanism.actuators) }
     }
 
     /// The platform (base frame, m) at each encoder reading, on the machine `plant`
     /// describes: its mechanism built once, its FK solved per reading.
     /// None where the built machine does not assemble at a reading.
     pub fn platforms(&self, plant: &PlantSection, readings: impl Iterator<Item = [f64; 3]>) -> Vec<Option<Vector3<f64>>> {
-        let truth = TruePlant::new(self.model, 0.0, plant);
-        readings
-            .map(|read| {
-                let theta = [0, 1, 2].map(|i| read[i] - plant.encoder_offset_counts.arm(i) * self.rad_per_count[i]);
-                truth.platform_pose(self.model, &theta).map(|p| p.translation.vector)
-            })
-            .collect()
+        let offsets = [0, 1, 2].map(|i| plant.encoder_offset_counts.arm(i) * self.rad_per_count[i]);
+        let errors = plant.geometric_errors();
+        let kinematics = if errors.is_zero() && offsets == [0.0; 3] {
+            Ok(self.model.kinematics.clone())
+        } else {
+            self.model.calibrated(&errors, offsets).map(|m| m.kinematics)
+        };
+        match kinematics {
+            Ok(k) => readings.map(|read| k.fk(&read).ok()).collect(),
+            Err(_) => readings.map(|_| None).collect(),
+        }
     }
 
     /// The model's positions at every measurement, stacked (3 per measurement).
@@ -231,7 +238,7 @@ pub fn d_optimal(
         .iter()
         .map(|p| {
             let theta = reading(p)?;
-            let m = Measurement { pose_mm: *p, theta_read_rad: theta, tracker_m: [0.0; 3], platform_m: [0.0; 3] };
+            let m = Measurement { pose_mm: *p, theta_read_rad: theta, tracker_m: [0.0; 3], platform_m: [0.0; 3], noise_unit: [0.0; 3] };
             model.jacobian(params, &zeros, &[m])
         })
         .collect();
@@ -329,8 +336,14 @@ pub fn measure(s: &Scenario, poses: &[[f64; 3]], c: &CalibrationSection, seed: u
             let i = ((t / dt).round() as usize).min(frames.len()).saturating_sub(1);
             let f = &frames[i];
             let platform = model.kinematics.work_to_base(Vector3::from(f.physics_position));
-            let noise = Vector3::from_fn(|_, _| sigma * standard_normal(&mut rng));
-            Ok(Measurement { pose_mm: *p, theta_read_rad: f.theta, tracker_m: (platform + noise).into(), platform_m: platform.into() })
+            let unit = Vector3::from_fn(|_, _| standard_normal(&mut rng));
+            Ok(Measurement {
+                pose_mm: *p,
+                theta_read_rad: f.theta,
+                tracker_m: (platform + unit * sigma).into(),
+                platform_m: platform.into(),
+                noise_unit: unit.into(),
+            })
         })
         .collect()
 }
@@ -477,15 +490,24 @@ pub struct ValidationPoint {
     pub after_mm: f64,
 }
 
-/// Runs `[calibration]` of a prepared scenario: selects the poses, measures them and
-/// the validation poses on the true machine, checks identifiability, identifies, and
-/// judges nominal and calibrated FK on the validation poses.
-pub fn calibrate(
+/// A campaign's measurements: the poses the identification uses, in the order they
+/// were chosen (so its first k are the k-pose campaign), and the validation poses.
+#[derive(Debug, Clone)]
+pub struct Campaign {
+    pub measured: Vec<Measurement>,
+    pub validation: Vec<Measurement>,
+    requested: Vec<Parameter>,
+}
+
+/// Checks `[calibration]`, chooses `n` poses and the validation poses, and measures
+/// them on the true machine.
+pub fn campaign(
     s: &Scenario,
     model: &DeltaModel,
     c: &CalibrationSection,
+    n: usize,
     bad: &dyn Fn(String, String) -> Error,
-) -> Result<CalibrationReport> {
+) -> Result<Campaign> {
     let requested = parameters(&c.parameters).map_err(|(k, r)| bad(format!("calibration.{k}"), r))?;
     if !(c.tracker_noise_mm >= 0.0 && c.tracker_noise_mm.is_finite()) {
         return Err(bad("calibration.tracker_noise_mm".into(), format!("{} must be a finite σ >= 0", c.tracker_noise_mm)));
@@ -512,15 +534,15 @@ pub fn calibrate(
             list.clone()
         }
         None => {
-            if grid.len() < c.poses + c.validation_poses {
+            if grid.len() < n + c.validation_poses {
                 return Err(bad(
                     "calibration.grid".into(),
-                    format!("{} reachable grid points, fewer than poses + validation_poses = {}", grid.len(), c.poses + c.validation_poses),
+                    format!("{} reachable grid points, fewer than poses + validation_poses = {}", grid.len(), n + c.validation_poses),
                 ));
             }
             match c.pose_selection {
-                PoseSelection::DOptimal => d_optimal(&geometry, &requested, &grid, reading, c.poses).into_iter().map(|i| grid[i]).collect(),
-                PoseSelection::Random => pick(&grid, c.poses, c.seed, &[]),
+                PoseSelection::DOptimal => d_optimal(&geometry, &requested, &grid, reading, n).into_iter().map(|i| grid[i]).collect(),
+                PoseSelection::Random => pick(&grid, n, c.seed, &[]),
             }
         }
     };
@@ -533,18 +555,43 @@ pub fn calibrate(
     let validation_poses = pick(&grid, c.validation_poses, c.seed.wrapping_add(1), &poses);
     let measured = measure(s, &poses, c, c.seed)?;
     let validation = measure(s, &validation_poses, c, c.seed.wrapping_add(1))?;
+    Ok(Campaign { measured, validation, requested })
+}
+
+/// Runs `[calibration]` of a prepared scenario: selects the poses, measures them and
+/// the validation poses on the true machine, checks identifiability, identifies, and
+/// judges nominal and calibrated FK on the validation poses.
+pub fn calibrate(
+    s: &Scenario,
+    model: &DeltaModel,
+    c: &CalibrationSection,
+    bad: &dyn Fn(String, String) -> Error,
+) -> Result<CalibrationReport> {
+    let campaign = campaign(s, model, c, c.poses, bad)?;
+    fit(s, model, &campaign, campaign.measured.len(), c.tracker_noise_mm)
+}
+
+/// Identifies from the first `poses` of a campaign, read by a tracker of noise
+/// `tracker_noise_mm`, and judges the result on its validation poses.
+pub fn fit(s: &Scenario, model: &DeltaModel, campaign: &Campaign, poses: usize, tracker_noise_mm: f64) -> Result<CalibrationReport> {
+    let geometry = GeometryModel::new(model, s.sensors.encoder_location);
+    let requested = &campaign.requested;
+    let sigma = tracker_noise_mm * 1e-3;
+    let measured: Vec<Measurement> =
+        campaign.measured[..poses.min(campaign.measured.len())].iter().map(|m| m.with_tracker_noise(sigma)).collect();
+    let validation = &campaign.validation;
     let j = geometry
-        .jacobian(&requested, &vec![0.0; requested.len()], &measured)
+        .jacobian(requested, &vec![0.0; requested.len()], &measured)
         .ok_or_else(|| Error::Runtime("the nominal geometry does not assemble at a measured pose".into()))?;
-    let (ident, kept) = identifiability(&requested, &j);
+    let (ident, kept) = identifiability(requested, &j);
     let kept: Vec<Parameter> = kept.into_iter().map(|k| requested[k].clone()).collect();
-    let (identification, calibrated) = identify(&geometry, &kept, &measured, c.tracker_noise_mm * 1e-3, &s.plant)?;
-    let before = errors_mm(&geometry, &PlantSection::default(), &validation);
-    let after = errors_mm(&geometry, &calibrated, &validation);
+    let (identification, calibrated) = identify(&geometry, &kept, &measured, sigma, &s.plant)?;
+    let before = errors_mm(&geometry, &PlantSection::default(), validation);
+    let after = errors_mm(&geometry, &calibrated, validation);
     Ok(CalibrationReport {
-        poses: poses.len(),
+        poses: measured.len(),
         validation_poses: validation.len(),
-        tracker_noise_mm: c.tracker_noise_mm,
+        tracker_noise_mm,
         identifiability: ident,
         identification,
         before: Accuracy::of(&before),
@@ -570,8 +617,9 @@ fn pick(grid: &[[f64; 3]], n: usize, seed: u64, excluded: &[[f64; 3]]) -> Vec<[f
     out
 }
 
-/// One plant of a calibration study: its draws, and the validation accuracy of the
-/// nominal and the calibrated model (or why its campaign failed).
+/// One plant of a calibration study: its draws, the validation accuracy of the nominal
+/// and the calibrated model (or why its campaign failed), the same campaign at other
+/// pose counts and tracker noises, and the experiments on both models.
 #[derive(Debug, Clone, Serialize)]
 pub struct PlantCalibration {
     pub plant: usize,
@@ -580,12 +628,149 @@ pub struct PlantCalibration {
     pub after: Option<Accuracy>,
     pub identifiable: usize,
     pub failure: Option<String>,
+    /// (poses, validation accuracy after identifying from the campaign's first poses).
+    pub by_poses: Vec<(usize, Option<Accuracy>)>,
+    /// (tracker σ in mm, validation accuracy after identifying at it).
+    pub by_tracker_noise: Vec<(f64, Option<Accuracy>)>,
+    pub experiments: Vec<ExperimentOnPlant>,
+}
+
+/// One experiment's controller on one plant, with the nominal and the calibrated
+/// model on the controller's side.
+#[derive(Debug, Clone, Serialize)]
+pub struct ExperimentOnPlant {
+    pub experiment: String,
+    pub controller: String,
+    pub nominal: ExperimentErrors,
+    pub calibrated: ExperimentErrors,
+}
+
+/// The physics platform's errors (mm), each a length over the three axes: the
+/// steady-state error (the metrics' own: a step's, before any disturbance), the mean
+/// error over the run's last 0.5 s (after a disturbance), and the RMS tracking error
+/// (when the experiment tracks).
+#[derive(Debug, Clone, Default, Serialize)]
+pub struct ExperimentErrors {
+    pub sse_mm: Option<f64>,
+    pub end_error_mm: Option<f64>,
+    pub tracking_rms_mm: Option<f64>,
+    pub failure: Option<String>,
+}
+
+/// The mean physics error over the run's last `SSE_WINDOW_S`, per axis (mm).
+struct EndError([crate::sim::metrics::signal::SteadyStateError; 3]);
+
+impl crate::sim::Observer for EndError {
+    fn observe(&mut self, _: &DeltaModel, _: &dyn crate::plant::DeltaPlant, f: &crate::sim::Frame) {
+        for (a, e) in self.0.iter_mut().enumerate() {
+            e.push(f.t, (f.physics_position[a] - f.reference[a]) * 1e3);
+        }
+    }
+}
+
+impl ExperimentErrors {
+    fn of(r: &crate::sim::ControllerReport, end: &EndError) -> Self {
+        let norm = |f: fn(&crate::sim::metrics::AxisMetrics) -> Option<f64>| -> Option<f64> {
+            let v: Option<Vec<f64>> = r.metrics.physics_axes.values().map(f).collect();
+            v.map(|v| v.iter().map(|x| x * x).sum::<f64>().sqrt())
+        };
+        let end: Option<Vec<f64>> = end.0.iter().map(|e| e.finish()).collect();
+        ExperimentErrors {
+            sse_mm: norm(|a| a.steady_state_error_mm),
+            end_error_mm: end.map(|v| v.iter().map(|x| x * x).sum::<f64>().sqrt()),
+            tracking_rms_mm: norm(|a| a.rms_error_mm),
+            failure: r.aborted.clone(),
+        }
+    }
+
+    fn failed(why: String) -> Self {
+        ExperimentErrors { failure: Some(why), ..Default::default() }
+    }
+}
+
+/// Loads `[calibration.study] experiments` (relative to the scenario file).
+pub fn load_experiments(s: &Scenario, c: &CalibrationSection) -> Result<Vec<Scenario>> {
+    let dir = s.source.parent().unwrap_or(std::path::Path::new("."));
+    c.study.experiments.iter().map(|f| Scenario::load(&dir.join(f))).collect()
+}
+
+/// Checks `[calibration.study]`; (key, reason).
+fn check_study(c: &CalibrationSection, parameters: usize) -> std::result::Result<(), (String, String)> {
+    for (k, n) in c.study.poses.iter().enumerate() {
+        if 3 * n < parameters {
+            return Err((
+                format!("calibration.study.poses[{k}]"),
+                format!("{n} poses give {} equations, fewer than the {parameters} parameters", 3 * n),
+            ));
+        }
+    }
+    for (k, v) in c.study.tracker_noise_mm.iter().enumerate() {
+        if !(v.is_finite() && *v >= 0.0) {
+            return Err((format!("calibration.study.tracker_noise_mm[{k}]"), format!("{v} must be a finite σ >= 0")));
+        }
+    }
+    Ok(())
+}
+
+/// The study on one plant (`s` carries its `[plant]`).
+fn study_plant(
+    s: &Scenario,
+    model: &DeltaModel,
+    c: &CalibrationSection,
+    experiments: &[Scenario],
+    bad: &dyn Fn(String, String) -> Error,
+) -> Result<PlantCalibration> {
+    let most = c.study.poses.iter().copied().chain([c.poses]).max().unwrap_or(c.poses);
+    let campaign = campaign(s, model, c, most, bad)?;
+    let main = fit(s, model, &campaign, c.poses, c.tracker_noise_mm)?;
+    let after = |r: Result<CalibrationReport>| r.ok().map(|r| r.after);
+    let by_poses = c.study.poses.iter().map(|n| (*n, after(fit(s, model, &campaign, *n, c.tracker_noise_mm)))).collect();
+    let by_tracker_noise = c.study.tracker_noise_mm.iter().map(|v| (*v, after(fit(s, model, &campaign, c.poses, *v)))).collect();
+    let location = s.sensors.encoder_location;
+    let calibrated = crate::config::ModelCalibration::of(&main.calibrated, location).apply(model, location);
+    let mut runs = Vec::new();
+    for e in experiments {
+        let mut one = e.clone();
+        one.plant = s.plant.clone();
+        one.sensors = s.sensors.clone();
+        one.outputs.csv = None;
+        one.outputs.rerun = None;
+        let name = e.display_name();
+        let results = |m: Option<&DeltaModel>| -> Vec<ExperimentErrors> {
+            let Some(m) = m else {
+                return vec![ExperimentErrors::failed("the identified geometry does not assemble".into()); one.compare.len()];
+            };
+            let window =
+                || EndError([0, 1, 2].map(|_| crate::sim::metrics::signal::SteadyStateError::new(crate::sim::metrics::SSE_WINDOW_S)));
+            let mut ends: Vec<EndError> = one.compare.iter().map(|_| window()).collect();
+            let observers = ends.iter_mut().map(|e| vec![e as &mut (dyn crate::sim::Observer + Send)]).collect();
+            match crate::sim::check_plant(m, &one).and_then(|()| crate::sim::Runner::new(m, &one).run_all(observers)) {
+                Ok(r) => r.results.iter().zip(&ends).map(|(r, e)| ExperimentErrors::of(r, e)).collect(),
+                Err(e) => vec![ExperimentErrors::failed(e.to_string()); one.compare.len()],
+            }
+        };
+        let (nominal, with_calibration) = (results(Some(model)), results(calibrated.as_ref().ok()));
+        for ((controller, n), k) in one.compare.iter().zip(nominal).zip(with_calibration) {
+            runs.push(ExperimentOnPlant { experiment: name.clone(), controller: controller.clone(), nominal: n, calibrated: k });
+        }
+    }
+    Ok(PlantCalibration {
+        plant: 0,
+        values: Vec::new(),
+        before: Some(main.before),
+        after: Some(main.after),
+        identifiable: main.identifiability.kept.len(),
+        failure: None,
+        by_poses,
+        by_tracker_noise,
+        experiments: runs,
+    })
 }
 
 /// `calibrate` on `n` plants drawn from the file's `[uncertainty]` (Latin hypercube,
 /// `c.seed`), `jobs` at a time; each plant's tracker noise and validation poses from its
-/// own stream, so a plant's result depends on (file, seed, index) only. Returns the
-/// drawn keys' names and the plants in order.
+/// own stream, so a plant's result depends on (file, seed, index) only. Each plant also
+/// gets `[calibration.study]`. Returns the drawn keys' names and the plants in order.
 pub fn over_plants(
     s: &Scenario,
     model: &DeltaModel,
@@ -599,6 +784,12 @@ pub fn over_plants(
         Some(u) if !u.is_empty() => super::uncertainty::dimensions(u).map_err(|(k, r)| bad(format!("uncertainty.{k}"), r))?,
         _ => return Err(bad("uncertainty".into(), "--plants draws the plants from [uncertainty], which this file lacks".into())),
     };
+    let requested = parameters(&c.parameters).map_err(|(k, r)| bad(format!("calibration.{k}"), r))?;
+    check_study(c, requested.len()).map_err(|(k, r)| bad(k, r))?;
+    let mut experiments = load_experiments(s, c)?;
+    for e in &mut experiments {
+        crate::sim::prepare(e)?;
+    }
     let sampler = super::sampling::Sampler::new(super::sampling::Method::Lhs, c.seed, n, dims.len());
     let pool = rayon::ThreadPoolBuilder::new().num_threads(jobs.max(1)).build().map_err(|e| Error::Runtime(e.to_string()))?;
     let plants = pool.install(|| {
@@ -610,18 +801,19 @@ pub fn over_plants(
                 one.plant = super::uncertainty::apply(&s.plant, &dims, &values);
                 let mut ci = c.clone();
                 ci.seed = super::sampling::stream(c.seed, super::sampling::NOISE_SEED, i as u64, 0).next_u64();
-                match calibrate(&one, model, &ci, bad) {
-                    Ok(r) => PlantCalibration {
+                match study_plant(&one, model, &ci, &experiments, bad) {
+                    Ok(r) => PlantCalibration { plant: i, values, ..r },
+                    Err(e) => PlantCalibration {
                         plant: i,
                         values,
-                        before: Some(r.before),
-                        after: Some(r.after),
-                        identifiable: r.identifiability.kept.len(),
-                        failure: None,
+                        before: None,
+                        after: None,
+                        identifiable: 0,
+                        failure: Some(e.to_string()),
+                        by_poses: Vec::new(),
+                        by_tracker_noise: Vec::new(),
+                        experiments: Vec::new(),
                     },
-                    Err(e) => {
-                        PlantCalibration { plant: i, values, before: None, after: None, identifiable: 0, failure: Some(e.to_string()) }
-                    }
                 }
             })
             .collect()

@@ -4,6 +4,7 @@
 //! physics. Every draw follows from (file, seed, N, sample index).
 
 pub mod calibration;
+mod calibration_summary;
 pub mod comparison;
 pub mod cost;
 pub mod distribution;

@@ -138,7 +138,7 @@ impl Tuning {
                 return Err(bad(format!("tuning.cost.{k}"), format!("{v} must be a finite number >= 0")));
             }
         }
-        let model = DeltaModel::load(&base.model_path())?;
+        let model = base.load_model()?;
         let files: Vec<PathBuf> = if table.scenarios.is_empty() {
             vec![path.to_path_buf()]
         } else {
