@@ -4,11 +4,10 @@
 //! the true plant's (the `[plant]` errors, for the analytic engine and the initial
 //! rest state) or a calibrated model's (the identified errors, for the controller).
 //!
-//! FK is the six-rod Newton solve (`RodClosure`), started at the closed-form answer.
-//! IK is Newton's method on that FK from the closed-form IK, each step corrected with
-//! the closed-form inverse Jacobian: the two machines differ by tenths of a millimetre,
-//! so the iteration contracts by about 1e-3 per step and meets 1e-12 m in a few. The
-//! Jacobian is FK's central difference.
+//! FK is the six-rod Newton solve (`RodClosure`), started at the closed-form answer;
+//! the Jacobian comes from the same solve, by implicit differentiation of the six rods.
+//! IK is Newton's method on that FK and Jacobian from the closed-form IK: the two
+//! machines differ by tenths of a millimetre, so two or three steps meet 1e-12 m.
 
 use nalgebra::{Isometry3, Matrix3, Translation3, Vector3};
 
@@ -29,8 +28,7 @@ pub struct BuiltGeometry {
     pub errors: GeometricErrors,
 }
 
-/// FK's tolerance on the six rods, and the central difference step of the Jacobian.
-const JACOBIAN_STEP_RAD: f64 = 1e-6;
+/// How close IK puts the platform to its target (m).
 const IK_TOLERANCE_M: f64 = 1e-12;
 
 impl BuiltGeometry {
@@ -81,31 +79,31 @@ impl BuiltGeometry {
         self.platform_pose(drawn, reading).map(|p| p.translation.vector)
     }
 
-    /// The reading that puts the platform at `p`; None when Newton's method does not
-    /// meet it (a point at the edge of reach).
+    /// FK and ∂p/∂reading from the same solve (the six rods' implicit derivative).
+    pub(crate) fn fk_and_jacobian(&self, drawn: &DeltaKinematics, reading: &[f64; 3]) -> Option<(Vector3<f64>, Matrix3<f64>)> {
+        let pose = self.platform_pose(drawn, reading)?;
+        let theta = [0, 1, 2].map(|i| reading[i] - self.encoder_offset_rad[i]);
+        Some((pose.translation.vector, self.closure.platform_jacobian(&self.mechanism, &theta, &pose)?))
+    }
+
+    /// The reading that puts the platform at `p`, by Newton's method from `start` (the
+    /// closed-form IK); None when it does not meet `p` (a point at the edge of reach).
     pub(crate) fn ik(&self, drawn: &DeltaKinematics, p: &Vector3<f64>, start: [f64; 3]) -> Option<[f64; 3]> {
         let mut theta = [0, 1, 2].map(|i| start[i] + self.encoder_offset_rad[i]);
         for _ in 0..30 {
-            let miss = self.fk(drawn, &theta)? - p;
+            let (at, jacobian) = self.fk_and_jacobian(drawn, &theta)?;
+            let miss = at - p;
             if miss.amax() < IK_TOLERANCE_M {
                 return Some(theta);
             }
-            let drawn_theta = [0, 1, 2].map(|i| theta[i] - self.encoder_offset_rad[i]);
-            let step = drawn.inverse_jacobian_drawn(&drawn_theta, &drawn.fk_drawn(&drawn_theta).ok()?)? * miss;
+            let step = jacobian.try_inverse()? * miss;
             theta = [0, 1, 2].map(|i| theta[i] - step[i]);
         }
         None
     }
 
-    /// ∂p/∂reading by central differences of FK.
+    /// ∂p/∂reading.
     pub(crate) fn jacobian(&self, drawn: &DeltaKinematics, reading: &[f64; 3]) -> Option<Matrix3<f64>> {
-        let mut j = Matrix3::zeros();
-        for k in 0..3 {
-            let (mut hi, mut lo) = (*reading, *reading);
-            hi[k] += JACOBIAN_STEP_RAD;
-            lo[k] -= JACOBIAN_STEP_RAD;
-            j.set_column(k, &((self.fk(drawn, &hi)? - self.fk(drawn, &lo)?) / (2.0 * JACOBIAN_STEP_RAD)));
-        }
-        Some(j)
+        self.fk_and_jacobian(drawn, reading).map(|(_, j)| j)
     }
 }

@@ -78,13 +78,12 @@ impl DeltaDynamics {
         Some(PlatformMotion { position: p, velocity, jacobian, bias_acceleration: jx_inv * b })
     }
 
-    /// The same on a machine as built, from its FK p(θ): J by FK's central difference,
-    /// and the bias acceleration p̈ at θ̈ = 0, the second derivative of p along θ̇, by
-    /// a central second difference over 1 mrad of the motion.
+    /// The same on a machine as built, from its FK p(θ) and Jacobian (one six-rod
+    /// solve), and the bias acceleration p̈ at θ̈ = 0, the second derivative of p along
+    /// θ̇, by a central second difference over 1 mrad of the motion.
     fn built_motion(&self, theta: &[f64; 3], rate: &[f64; 3]) -> Option<PlatformMotion> {
         let k = &self.kinematics;
-        let position = k.fk(theta).ok()?;
-        let jacobian = k.jacobian(theta, &position)?;
+        let (position, jacobian) = k.built()?.fk_and_jacobian(k, theta)?;
         let w = Vector3::from(*rate);
         let velocity = jacobian * w;
         let speed = w.amax();

@@ -78,7 +78,8 @@ pub fn assemble(m: &mut Mechanism, g: &DeltaGeometry, e: &GeometricErrors) -> Re
     };
     set_free_pose(m, geometry.platform, platform);
     let rods = geometry.rods_at(m, &theta);
-    for (rod, (elbow, _, wrist_on_platform)) in geometry.rods.iter().zip(rods) {
+    for (rod, at) in geometry.rods.iter().zip(rods) {
+        let (elbow, wrist_on_platform) = (at.elbow, at.wrist);
         let (el, w) = (&m.closures[rod.elbow_closure], &m.closures[rod.wrist_closure]);
         let (e_local, w_local) = (el.anchor1.translation.vector, w.anchor1.translation.vector);
         let wrist = (platform * nalgebra::Point3::from(wrist_on_platform)).coords;

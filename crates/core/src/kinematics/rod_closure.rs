@@ -51,63 +51,99 @@ impl RodClosure {
         })
     }
 
-    /// The upper arm's pose at theta_i (rad, below the base plane).
-    fn upper_arm_pose(&self, m: &Mechanism, arm: usize, theta: f64) -> Isometry3<f64> {
+    /// The upper arm's pose at theta_i (rad, below the base plane), and its shoulder
+    /// axis (world) times the joint's sign: the elbow's velocity per θ̇ is that × (elbow − shoulder).
+    fn upper_arm_pose(&self, m: &Mechanism, arm: usize, theta: f64) -> (Isometry3<f64>, Vector3<f64>) {
         let joint = &m.joints[self.shoulders[arm]];
         let axis = match &joint.kind {
             JointKind::Revolute { axis, .. } => *axis,
             _ => Unit::new_normalize(Vector3::y()),
         };
         let q = (theta - self.theta_home[arm]) * self.joint_sign[arm];
-        m.links[joint.parent].zero_pose * joint.origin * UnitQuaternion::from_axis_angle(&axis, q)
+        let frame = m.links[joint.parent].zero_pose * joint.origin;
+        (frame * UnitQuaternion::from_axis_angle(&axis, q), frame.rotation * axis.into_inner() * self.joint_sign[arm])
     }
 
-    /// Each rod's elbow ball (world), its length, and its wrist ball in the platform frame.
-    pub(crate) fn rods_at(&self, m: &Mechanism, theta: &[f64; 3]) -> Vec<(Vector3<f64>, f64, Vector3<f64>)> {
+    /// Each rod at the shoulders' `theta`.
+    pub(crate) fn rods_at(&self, m: &Mechanism, theta: &[f64; 3]) -> Vec<RodAt> {
         let arms = [0, 1, 2].map(|i| self.upper_arm_pose(m, i, theta[i]));
         self.rods
             .iter()
             .map(|r| {
                 let (e, w) = (&m.closures[r.elbow_closure], &m.closures[r.wrist_closure]);
-                let elbow = (arms[r.arm] * e.anchor2).translation.vector;
-                let length = (w.anchor1.translation.vector - e.anchor1.translation.vector).norm();
-                (elbow, length, w.anchor2.translation.vector)
+                let (pose, axis) = arms[r.arm];
+                let elbow = (pose * e.anchor2).translation.vector;
+                RodAt {
+                    arm: r.arm,
+                    elbow,
+                    d_elbow: axis.cross(&(elbow - pose.translation.vector)),
+                    length: (w.anchor1.translation.vector - e.anchor1.translation.vector).norm(),
+                    wrist: w.anchor2.translation.vector,
+                }
             })
             .collect()
     }
 
+    /// The six rods' length residuals at `pose`, and their derivatives by a small
+    /// translation and rotation of the platform (the rotation applied on the left, in
+    /// the base frame): rod k's row is (u_kᵀ, ((R w_k) × u_k)ᵀ), u_k the unit vector
+    /// from its elbow ball to its wrist ball.
+    fn residual(rods: &[RodAt], pose: &Isometry3<f64>) -> (Vector6<f64>, Matrix6<f64>) {
+        let mut r = Vector6::zeros();
+        let mut j = Matrix6::zeros();
+        for (k, rod) in rods.iter().enumerate() {
+            let arm = pose.rotation * rod.wrist;
+            let gap = pose.translation.vector + arm - rod.elbow;
+            let distance = gap.norm();
+            let u = gap / distance;
+            r[k] = distance - rod.length;
+            j.fixed_view_mut::<1, 3>(k, 0).copy_from(&u.transpose());
+            j.fixed_view_mut::<1, 3>(k, 3).copy_from(&arm.cross(&u).transpose());
+        }
+        (r, j)
+    }
+
     /// The platform's pose (base frame) with the shoulders at `theta`: the six rods
-    /// closed to 1e-12 m, from `start`. None when Newton's method does not converge
-    /// (no assembly near `start`).
+    /// closed to 1e-12 m by Newton's method from `start`. None when it does not
+    /// converge (no assembly near `start`).
     pub fn platform_pose(&self, m: &Mechanism, theta: &[f64; 3], start: &Isometry3<f64>) -> Option<Isometry3<f64>> {
         let rods = self.rods_at(m, theta);
-        let pose = |x: &Vector6<f64>| {
-            Translation3::from(start.translation.vector + x.fixed_rows::<3>(0))
-                * UnitQuaternion::from_scaled_axis(x.fixed_rows::<3>(3).into_owned())
-                * start.rotation
-        };
-        let residual = |x: &Vector6<f64>| {
-            let p = pose(x);
-            Vector6::from_iterator(
-                rods.iter().map(|(elbow, length, wrist)| (p * nalgebra::Point3::from(*wrist)).coords.metric_distance(elbow) - length),
-            )
-        };
-        let mut x = Vector6::zeros();
+        let mut pose = *start;
         for _ in 0..50 {
-            let r = residual(&x);
+            let (r, j) = Self::residual(&rods, &pose);
             if r.amax() < 1e-12 {
-                return Some(pose(&x));
+                return Some(pose);
             }
-            let h = 1e-7;
-            let mut j = Matrix6::zeros();
-            for k in 0..6 {
-                let mut dx = Vector6::zeros();
-                dx[k] = h;
-                j.set_column(k, &((residual(&(x + dx)) - residual(&(x - dx))) / (2.0 * h)));
-            }
-            x -= j.lu().solve(&r)?;
+            let step = j.lu().solve(&r)?;
+            let turn = UnitQuaternion::from_scaled_axis(-step.fixed_rows::<3>(3).into_owned());
+            pose = Isometry3::from_parts(Translation3::from(pose.translation.vector - step.fixed_rows::<3>(0)), turn * pose.rotation);
         }
-        let r = residual(&x);
-        (r.amax() < 1e-10).then(|| pose(&x))
+        None
     }
+
+    /// ∂p/∂θ of the platform's origin at a closed `pose`, by implicit differentiation of
+    /// the six rods: A δx + C δθ = 0, A the residual's derivative by the pose and
+    /// C_ki = −u_k · ∂e_k/∂θ_i (rod k's elbow ball moves with its arm only).
+    pub fn platform_jacobian(&self, m: &Mechanism, theta: &[f64; 3], pose: &Isometry3<f64>) -> Option<nalgebra::Matrix3<f64>> {
+        let rods = self.rods_at(m, theta);
+        let (_, a) = Self::residual(&rods, pose);
+        let mut c = nalgebra::Matrix6x3::zeros();
+        for (k, rod) in rods.iter().enumerate() {
+            let u = (pose.translation.vector + pose.rotation * rod.wrist - rod.elbow).normalize();
+            c[(k, rod.arm)] = -u.dot(&rod.d_elbow);
+        }
+        let dx = a.lu().solve(&(-c))?;
+        Some(dx.fixed_rows::<3>(0).into_owned())
+    }
+}
+
+/// One rod with the shoulders at some θ: its elbow ball (world) and that ball's velocity
+/// per unit rate of its arm, its length, and its wrist ball in the platform frame.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct RodAt {
+    pub(crate) arm: usize,
+    pub(crate) elbow: Vector3<f64>,
+    pub(crate) d_elbow: Vector3<f64>,
+    pub(crate) length: f64,
+    pub(crate) wrist: Vector3<f64>,
 }
