@@ -17,7 +17,7 @@ pub enum ExportTarget {
 
 #[derive(Debug, clap::Args)]
 pub struct FmuArgs {
-    /// Scenario whose model, [physics], [sensors], [plant] and payload_kg the FMU runs
+    /// Scenario whose model (and its model_calibration, for the FK outputs), [physics], [sensors], [plant] and payload_kg the FMU runs
     /// (default: scenarios/paper_step.toml).
     #[arg(long, value_name = "FILE")]
     pub scenario: Option<PathBuf>,
