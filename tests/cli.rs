@@ -35,6 +35,29 @@ fn kin_fk_in_the_work_frame() {
     assert!((p[0] - 200.0).abs() < 1e-6 && (p[1] - 150.0).abs() < 1e-6 && (p[2] + 100.0).abs() < 1e-6, "{p:?}");
 }
 
+/// `--calibration`: IK and FK of the calibrated machine (tests/fixtures/bad's good
+/// file: rod errors and homing offsets), each the other's inverse, and off the drawn
+/// Delta's by what the file says.
+#[test]
+fn kin_with_a_calibration_is_the_calibrated_machines() {
+    let cal = "tests/fixtures/bad/good.calibration.toml";
+    let (drawn, built) = (
+        json(&["kin", "ik", "--frame", "work", "--json", "--", "200", "150", "-100"]),
+        json(&["kin", "ik", "--frame", "work", "--json", "--calibration", cal, "--", "200", "150", "-100"]),
+    );
+    let angles = |v: &serde_json::Value| -> Vec<f64> { v["theta_deg"].as_array().unwrap().iter().map(|x| x.as_f64().unwrap()).collect() };
+    let shift = angles(&drawn).iter().zip(angles(&built)).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
+    assert!(shift > 0.01, "the calibration moves the IK: {shift} deg");
+    let t: Vec<String> = angles(&built).iter().map(|x| x.to_string()).collect();
+    let mut args = vec!["kin", "fk", "--frame", "work", "--json", "--calibration", cal, "--"];
+    args.extend(t.iter().map(String::as_str));
+    let p: Vec<f64> = json(&args)["position_mm"].as_array().unwrap().iter().map(|x| x.as_f64().unwrap()).collect();
+    assert!((p[0] - 200.0).abs() < 1e-6 && (p[1] - 150.0).abs() < 1e-6 && (p[2] + 100.0).abs() < 1e-6, "{p:?}");
+    let (code, _, err) = run(&["kin", "ik", "--calibration", "tests/fixtures/bad/foreign_key.calibration.toml", "--", "0", "0", "-650"]);
+    assert_eq!(code, 2, "{err}");
+    assert!(err.contains("foreign_key.calibration.toml") && err.contains("identified"), "{err}");
+}
+
 #[test]
 fn unreachable_target_exits_2_with_a_message() {
     let (code, _, err) = run(&["kin", "ik", "0", "0", "-2000"]);

@@ -24,6 +24,8 @@ pub enum KinOp {
     Ik {
         #[command(flatten)]
         point: PointArgs,
+        #[command(flatten)]
+        calibration: CalibrationArg,
     },
     /// Forward kinematics: arm angles theta (deg) → platform position (mm).
     #[command(allow_negative_numbers = true)]
@@ -36,6 +38,8 @@ pub enum KinOp {
         frame: Frame,
         #[command(flatten)]
         common: CommonArgs,
+        #[command(flatten)]
+        calibration: CalibrationArg,
     },
     /// The paper's printed IK, eq. (2)–(3), beside the corrected form, at a point (mm).
     #[command(allow_negative_numbers = true)]
@@ -58,11 +62,37 @@ pub struct PointArgs {
     common: CommonArgs,
 }
 
+/// A calibrated model instead of the URDF's drawn one.
+#[derive(Debug, clap::Args)]
+pub struct CalibrationArg {
+    /// A calibration.toml from `calibrate`: the calibrated machine's kinematics; angles
+    /// are then what its encoders read (the identified homing offsets included).
+    #[arg(long, value_name = "FILE")]
+    calibration: Option<std::path::PathBuf>,
+}
+
+impl CalibrationArg {
+    fn apply(&self, model: delta_twin_core::DeltaModel) -> Result<delta_twin_core::DeltaModel> {
+        let Some(path) = &self.calibration else { return Ok(model) };
+        let c = delta_twin_core::config::ModelCalibration::load(path)?;
+        c.apply(&model, c.encoder_location).map_err(|(key, reason)| Error::Scenario {
+            file: path.clone(),
+            location: String::new(),
+            key,
+            reason,
+        })
+    }
+}
+
 impl PointArgs {
     /// The loaded model and the point in the base frame (m).
-    fn resolve(&self) -> Result<(delta_twin_core::DeltaModel, Vector3<f64>)> {
+    fn resolve(&self, calibration: Option<&CalibrationArg>) -> Result<(delta_twin_core::DeltaModel, Vector3<f64>)> {
         finite(&[self.x_mm, self.y_mm, self.z_mm], "X Y Z")?;
         let model = self.common.load_model()?;
+        let model = match calibration {
+            Some(c) => c.apply(model)?,
+            None => model,
+        };
         let p_in = Vector3::new(self.x_mm, self.y_mm, self.z_mm) * 1e-3;
         let p = if self.frame == Frame::Work { model.kinematics.work_to_base(p_in) } else { p_in };
         Ok((model, p))
@@ -113,8 +143,8 @@ fn finite(values: &[f64], what: &str) -> Result<()> {
 
 pub fn run(op: KinOp) -> Result<()> {
     match op {
-        KinOp::Ik { point } => {
-            let (model, p) = point.resolve()?;
+        KinOp::Ik { point, calibration } => {
+            let (model, p) = point.resolve(Some(&calibration))?;
             let (frame, common) = (point.frame, &point.common);
             let kin = &model.kinematics;
             let theta = kin.ik(&p)?;
@@ -145,9 +175,9 @@ pub fn run(op: KinOp) -> Result<()> {
                 }
             }
         }
-        KinOp::Fk { theta1_deg, theta2_deg, theta3_deg, frame, common } => {
+        KinOp::Fk { theta1_deg, theta2_deg, theta3_deg, frame, common, calibration } => {
             finite(&[theta1_deg, theta2_deg, theta3_deg], "angles")?;
-            let model = common.load_model()?;
+            let model = calibration.apply(common.load_model()?)?;
             let kin = &model.kinematics;
             let theta = [theta1_deg, theta2_deg, theta3_deg].map(f64::to_radians);
             let p = kin.fk(&theta).map_err(|e| Error::Input(e.to_string()))?;
@@ -168,7 +198,7 @@ pub fn run(op: KinOp) -> Result<()> {
             }
         }
         KinOp::Paper { point } => {
-            let (model, p) = point.resolve()?;
+            let (model, p) = point.resolve(None)?;
             let common = &point.common;
             let kin = &model.kinematics;
             let derived = kin.ik(&p)?;
