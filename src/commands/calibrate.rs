@@ -9,7 +9,8 @@ use std::path::PathBuf;
 use crate::cli::print_json;
 use crate::outputs::atomic::write_bytes;
 use delta_twin_core::config::{ModelCalibration, ScenarioFile};
-use delta_twin_core::study::calibration::{calibrate, over_plants, CalibrationReport, Spread, StudySummary};
+use delta_twin_core::study::calibration::{calibrate, over_plants, CalibrationReport, StudySummary};
+use delta_twin_core::study::summary::Stats;
 use delta_twin_core::{Error, Result};
 
 #[derive(Debug, clap::Args)]
@@ -145,8 +146,11 @@ fn study(
 
 fn study_text(s: &StudySummary) -> String {
     let mut t = String::new();
-    let row = |t: &mut String, name: &str, v: &Spread| {
-        let _ = writeln!(t, "  {name:<44} {:>8.4} {:>8.4} {:>8.4}", v.p50, v.p95, v.max);
+    let row = |t: &mut String, name: &str, v: &Option<Stats>| {
+        let _ = match v {
+            Some(v) => writeln!(t, "  {name:<44} {:>8.4} {:>8.4} {:>8.4}", v.p50, v.p95, v.max),
+            None => writeln!(t, "  {name:<44} {:>8} {:>8} {:>8}", "-", "-", "-"),
+        };
     };
     let _ = writeln!(t, "calibrate over {} plants ({} failed), validation RMS (mm):   p50      p95      max", s.plants, s.failed);
     row(&mut t, "nominal model", &s.before_rms_mm);
@@ -174,7 +178,7 @@ fn study_text(s: &StudySummary) -> String {
                 ("tracking RMS", &e.nominal_tracking_rms_mm, &e.calibrated_tracking_rms_mm),
             ];
             for (what, n, k) in rows {
-                if n.n > 0 {
+                if let (Some(n), Some(k)) = (n, k) {
                     let _ = writeln!(
                         t,
                         "  {:<18} {:<11} {what:<12} p50 {:.4} -> {:.4}, p95 {:.4} -> {:.4}, max {:.4} -> {:.4}{failed}",

@@ -104,8 +104,11 @@ impl Figure for Study<'_> {
         root.fill(&WHITE).map_err(e)?;
         let halves = root.split_evenly((1, 2));
         let panels: [(&str, Vec<Quantiles>); 2] = [
-            ("poses", self.summary.by_poses.iter().map(|(n, s)| (*n as f64, s.p50, s.p95)).collect()),
-            ("tracker noise, 1σ (mm)", self.summary.by_tracker_noise_mm.iter().map(|(n, s)| (*n, s.p50, s.p95)).collect()),
+            ("poses", self.summary.by_poses.iter().filter_map(|(n, s)| s.as_ref().map(|s| (*n as f64, s.p50, s.p95))).collect()),
+            (
+                "tracker noise, 1σ (mm)",
+                self.summary.by_tracker_noise_mm.iter().filter_map(|(n, s)| s.as_ref().map(|s| (*n, s.p50, s.p95))).collect(),
+            ),
         ];
         for (area, (label, points)) in halves.iter().zip(panels) {
             let points: Vec<Quantiles> = points.into_iter().filter(|p| p.1.is_finite() && p.2.is_finite()).collect();
@@ -160,13 +163,12 @@ impl Figure for Experiments<'_> {
             .summary
             .experiments
             .iter()
-            .map(|x| {
-                let (n, c) = if x.nominal_tracking_rms_mm.n > 0 {
-                    (&x.nominal_tracking_rms_mm, &x.calibrated_tracking_rms_mm)
-                } else {
-                    (&x.nominal_end_error_mm, &x.calibrated_end_error_mm)
+            .filter_map(|x| {
+                let (n, c) = match (&x.nominal_tracking_rms_mm, &x.calibrated_tracking_rms_mm) {
+                    (Some(n), Some(c)) => (n, c),
+                    _ => (x.nominal_end_error_mm.as_ref()?, x.calibrated_end_error_mm.as_ref()?),
                 };
-                (format!("{} {}", x.experiment, x.controller), [(n.p50, n.p95), (c.p50, c.p95)])
+                Some((format!("{} {}", x.experiment, x.controller), [(n.p50, n.p95), (c.p50, c.p95)]))
             })
             .collect();
         if rows.is_empty() {

@@ -35,10 +35,8 @@ impl ModelCalibration {
     /// The identified values of `plant` (its calibration keys only).
     pub fn of(plant: &PlantSection, encoder_location: EncoderLocation) -> Self {
         let mut identified = PlantSection::default();
-        let mut from = plant.clone();
         for key in CALIBRATION_KEYS {
-            *identified.calibration_value_mut(key).expect("a calibration key") =
-                *from.calibration_value_mut(key).expect("a calibration key");
+            *identified.calibration_value_mut(key).expect("a calibration key") = plant.calibration_value(key).expect("a calibration key");
         }
         ModelCalibration { encoder_location, identified }
     }
@@ -60,9 +58,8 @@ impl ModelCalibration {
     /// The file's text after `header`: the identified keys only (mm, degrees, counts).
     pub fn to_toml(&self, header: &str) -> String {
         let mut identified = toml::Table::new();
-        let mut values = self.identified.clone();
         for key in CALIBRATION_KEYS {
-            let v = *values.calibration_value_mut(key).expect("a calibration key");
+            let v = self.identified.calibration_value(key).expect("a calibration key");
             identified.insert(key.into(), toml::Value::try_from(v).expect("a per-arm value serializes"));
         }
         let mut doc = toml::Table::new();

@@ -100,13 +100,7 @@ impl ControllerConfig for AdrcConfig {
 
     fn build(self, ctx: &BuildContext<'_>) -> Result<Box<dyn Controller>, (String, String)> {
         let h = ctx.dt_s;
-        let nyquist_hz = 0.5 / h;
-        if self.observer_bandwidth_hz >= 0.5 * nyquist_hz {
-            return Err((
-                "observer_bandwidth_hz".into(),
-                format!("{} Hz is above half the control rate's Nyquist frequency ({nyquist_hz} Hz)", self.observer_bandwidth_hz),
-            ));
-        }
+        ctx.check_bandwidth("observer_bandwidth_hz", self.observer_bandwidth_hz, 0.5, "half")?;
         let m = ctx.model;
         let (_, mass) = ctx.dynamics_at_home()?;
         let torque_per_volt = [0, 1, 2].map(|i| {

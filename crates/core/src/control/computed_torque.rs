@@ -100,13 +100,7 @@ impl ControllerConfig for ComputedTorqueConfig {
     }
 
     fn build(self, ctx: &BuildContext<'_>) -> Result<Box<dyn Controller>, (String, String)> {
-        let nyquist_hz = 0.5 / ctx.dt_s;
-        if self.bandwidth_hz >= 0.2 * nyquist_hz {
-            return Err((
-                "bandwidth_hz".into(),
-                format!("{} Hz is above a fifth of the control rate's Nyquist frequency ({nyquist_hz} Hz)", self.bandwidth_hz),
-            ));
-        }
+        ctx.check_bandwidth("bandwidth_hz", self.bandwidth_hz, 0.2, "a fifth of")?;
         let m = ctx.model;
         let (dynamics, mass) = ctx.dynamics_at_home()?;
         let w = std::f64::consts::TAU * self.bandwidth_hz;

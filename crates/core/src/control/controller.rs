@@ -106,6 +106,16 @@ impl BuildContext<'_> {
         Ok((dynamics, mass))
     }
 
+    /// Err (key, reason) unless `hz` lies below `fraction` (named `share`) of the
+    /// control rate's Nyquist frequency: a discrete loop or observer needs the room.
+    pub fn check_bandwidth(&self, key: &str, hz: f64, fraction: f64, share: &str) -> Result<(), (String, String)> {
+        let nyquist_hz = 0.5 / self.dt_s;
+        match hz >= fraction * nyquist_hz {
+            true => Err((key.into(), format!("{hz} Hz is above {share} the control rate's Nyquist frequency ({nyquist_hz} Hz)"))),
+            false => Ok(()),
+        }
+    }
+
     /// The drives' supply: the voltage a command is clamped to (the lowest of the three).
     pub fn supply_voltage_v(&self) -> f64 {
         self.model.mechanism.actuators.iter().map(|a| a.drive.supply_voltage_v).fold(f64::MAX, f64::min)

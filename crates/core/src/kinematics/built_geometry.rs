@@ -66,24 +66,30 @@ impl BuiltGeometry {
 
     /// The platform's pose at the encoders' reading, from the closed-form answer.
     pub fn platform_pose(&self, drawn: &DeltaKinematics, reading: &[f64; 3]) -> Option<Isometry3<f64>> {
+        let (theta, start) = self.solve_from(drawn, reading)?;
+        self.closure.platform_pose(&self.mechanism, &theta, &start)
+    }
+
+    /// The true angles of a reading and the closed-form pose the six-rod solve starts at.
+    fn solve_from(&self, drawn: &DeltaKinematics, reading: &[f64; 3]) -> Option<([f64; 3], Isometry3<f64>)> {
         let theta = [0, 1, 2].map(|i| reading[i] - self.encoder_offset_rad[i]);
         let near = drawn.fk_drawn(&theta).ok()?;
         let start = Isometry3::from_parts(
             Translation3::from(self.platform_zero.translation.vector + near - drawn.home),
             self.platform_zero.rotation,
         );
-        self.closure.platform_pose(&self.mechanism, &theta, &start)
+        Some((theta, start))
     }
 
     pub(crate) fn fk(&self, drawn: &DeltaKinematics, reading: &[f64; 3]) -> Option<Vector3<f64>> {
         self.platform_pose(drawn, reading).map(|p| p.translation.vector)
     }
 
-    /// FK and ∂p/∂reading from the same solve (the six rods' implicit derivative).
+    /// FK and ∂p/∂reading from the same solve.
     pub(crate) fn fk_and_jacobian(&self, drawn: &DeltaKinematics, reading: &[f64; 3]) -> Option<(Vector3<f64>, Matrix3<f64>)> {
-        let pose = self.platform_pose(drawn, reading)?;
-        let theta = [0, 1, 2].map(|i| reading[i] - self.encoder_offset_rad[i]);
-        Some((pose.translation.vector, self.closure.platform_jacobian(&self.mechanism, &theta, &pose)?))
+        let (theta, start) = self.solve_from(drawn, reading)?;
+        let (pose, jacobian) = self.closure.platform_pose_and_jacobian(&self.mechanism, &theta, &start)?;
+        Some((pose.translation.vector, jacobian))
     }
 
     /// The reading that puts the platform at `p`, by Newton's method from `start` (the

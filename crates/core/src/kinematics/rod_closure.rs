@@ -107,33 +107,44 @@ impl RodClosure {
     /// closed to 1e-12 m by Newton's method from `start`. None when it does not
     /// converge (no assembly near `start`).
     pub fn platform_pose(&self, m: &Mechanism, theta: &[f64; 3], start: &Isometry3<f64>) -> Option<Isometry3<f64>> {
+        Self::close(&self.rods_at(m, theta), start).map(|(pose, _)| pose)
+    }
+
+    /// The same pose and ∂p/∂θ of the platform's origin there, from the one solve, by
+    /// implicit differentiation of the six rods: A δx + C δθ = 0, A the residual's
+    /// derivative by the pose (the solve's last) and C_ki = −u_k · ∂e_k/∂θ_i (rod k's
+    /// elbow ball moves with its arm only).
+    pub fn platform_pose_and_jacobian(
+        &self,
+        m: &Mechanism,
+        theta: &[f64; 3],
+        start: &Isometry3<f64>,
+    ) -> Option<(Isometry3<f64>, nalgebra::Matrix3<f64>)> {
         let rods = self.rods_at(m, theta);
+        let (pose, a) = Self::close(&rods, start)?;
+        let mut c = nalgebra::Matrix6x3::zeros();
+        for (k, rod) in rods.iter().enumerate() {
+            let u = a.fixed_view::<1, 3>(k, 0).transpose();
+            c[(k, rod.arm)] = -u.dot(&rod.d_elbow);
+        }
+        let dx = a.lu().solve(&(-c))?;
+        Some((pose, dx.fixed_rows::<3>(0).into_owned()))
+    }
+
+    /// Newton's method on the six rods from `start`: the closed pose and the residual's
+    /// derivative there.
+    fn close(rods: &[RodAt], start: &Isometry3<f64>) -> Option<(Isometry3<f64>, Matrix6<f64>)> {
         let mut pose = *start;
         for _ in 0..50 {
-            let (r, j) = Self::residual(&rods, &pose);
+            let (r, j) = Self::residual(rods, &pose);
             if r.amax() < 1e-12 {
-                return Some(pose);
+                return Some((pose, j));
             }
             let step = j.lu().solve(&r)?;
             let turn = UnitQuaternion::from_scaled_axis(-step.fixed_rows::<3>(3).into_owned());
             pose = Isometry3::from_parts(Translation3::from(pose.translation.vector - step.fixed_rows::<3>(0)), turn * pose.rotation);
         }
         None
-    }
-
-    /// ∂p/∂θ of the platform's origin at a closed `pose`, by implicit differentiation of
-    /// the six rods: A δx + C δθ = 0, A the residual's derivative by the pose and
-    /// C_ki = −u_k · ∂e_k/∂θ_i (rod k's elbow ball moves with its arm only).
-    pub fn platform_jacobian(&self, m: &Mechanism, theta: &[f64; 3], pose: &Isometry3<f64>) -> Option<nalgebra::Matrix3<f64>> {
-        let rods = self.rods_at(m, theta);
-        let (_, a) = Self::residual(&rods, pose);
-        let mut c = nalgebra::Matrix6x3::zeros();
-        for (k, rod) in rods.iter().enumerate() {
-            let u = (pose.translation.vector + pose.rotation * rod.wrist - rod.elbow).normalize();
-            c[(k, rod.arm)] = -u.dot(&rod.d_elbow);
-        }
-        let dx = a.lu().solve(&(-c))?;
-        Some(dx.fixed_rows::<3>(0).into_owned())
     }
 }
 

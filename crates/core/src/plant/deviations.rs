@@ -190,6 +190,11 @@ impl PlantSection {
         ]
     }
 
+    /// The per-arm value at `key` among the keys `calibrate` identifies.
+    pub fn calibration_value(&self, key: &str) -> Option<PerArm> {
+        self.clone().calibration_value_mut(key).copied()
+    }
+
     /// The per-arm value at `key` among the geometric errors and the homing offsets
     /// (the keys `calibrate` identifies).
     pub fn calibration_value_mut(&mut self, key: &str) -> Option<&mut PerArm> {
@@ -221,11 +226,6 @@ impl PlantSection {
             shoulder_tilt_rad: deg(&self.shoulder_tilt_error_deg),
             platform_joint_radius_m: mm(&self.platform_joint_radius_error_mm),
         }
-    }
-
-    /// True when the machine is built to its drawing.
-    pub fn has_exact_geometry(&self) -> bool {
-        self.geometry_errors().iter().all(|(_, v)| v.values() == [0.0; 3])
     }
 
     /// True when the table deviates in nothing (it is then left out when written).

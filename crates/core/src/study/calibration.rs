@@ -23,7 +23,7 @@ use rand::{Rng, RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use serde::Serialize;
 
-pub use super::calibration_summary::{ExperimentSummary, Spread, StudySummary};
+pub use super::calibration_summary::{ExperimentSummary, StudySummary};
 use crate::config::{CalibrationSection, PoseSelection, Scenario, CALIBRATION_KEYS};
 use crate::error::{Error, Result};
 use crate::model::DeltaModel;
@@ -422,7 +422,6 @@ pub fn identify(
     let dof = (residual.len() as f64 - kept.len() as f64).max(1.0);
     let sigma = sigma_m.max((residual.norm_squared() / dof).sqrt());
     let cov = (j.transpose() * &j).try_inverse().unwrap_or_else(|| DMatrix::from_element(kept.len(), kept.len(), f64::NAN)) * sigma * sigma;
-    let mut truth = truth.clone();
     let identified = kept
         .iter()
         .enumerate()
@@ -430,7 +429,7 @@ pub fn identify(
             name: p.name.clone(),
             value: x[k],
             standard_error: cov[(k, k)].sqrt(),
-            truth: truth.calibration_value_mut(p.key).map_or(0.0, |v| v.arm(p.arm)),
+            truth: truth.calibration_value(p.key).map_or(0.0, |v| v.arm(p.arm)),
         })
         .collect();
     Ok((
@@ -723,9 +722,13 @@ fn study_plant(
     let most = c.study.poses.iter().copied().chain([c.poses]).max().unwrap_or(c.poses);
     let campaign = campaign(s, model, c, most, bad)?;
     let main = fit(s, model, &campaign, c.poses, c.tracker_noise_mm)?;
-    let after = |r: Result<CalibrationReport>| r.ok().map(|r| r.after);
-    let by_poses = c.study.poses.iter().map(|n| (*n, after(fit(s, model, &campaign, *n, c.tracker_noise_mm)))).collect();
-    let by_tracker_noise = c.study.tracker_noise_mm.iter().map(|v| (*v, after(fit(s, model, &campaign, c.poses, *v)))).collect();
+    // the file's own pose count and noise are the main fit, not fitted again
+    let after = |poses: usize, noise: f64| match poses == c.poses && noise == c.tracker_noise_mm {
+        true => Some(main.after),
+        false => fit(s, model, &campaign, poses, noise).ok().map(|r| r.after),
+    };
+    let by_poses = c.study.poses.iter().map(|n| (*n, after(*n, c.tracker_noise_mm))).collect();
+    let by_tracker_noise = c.study.tracker_noise_mm.iter().map(|v| (*v, after(c.poses, *v))).collect();
     let location = s.sensors.encoder_location;
     let calibrated = crate::config::ModelCalibration::of(&main.calibrated, location).apply(model, location);
     let mut runs = Vec::new();

@@ -5,23 +5,11 @@
 use serde::Serialize;
 
 use super::calibration::{Accuracy, PlantCalibration};
+use super::summary::Stats;
 
-/// The median, 95th percentile and maximum of a set of values (NaN when empty).
-#[derive(Debug, Clone, Copy, Serialize)]
-pub struct Spread {
-    pub p50: f64,
-    pub p95: f64,
-    pub max: f64,
-    pub n: usize,
-}
-
-impl Spread {
-    pub fn of(values: impl Iterator<Item = f64>) -> Self {
-        let mut v: Vec<f64> = values.filter(|x| x.is_finite()).collect();
-        v.sort_by(f64::total_cmp);
-        let q = |p: f64| v.get(((v.len().max(1) - 1) as f64 * p).round() as usize).copied().unwrap_or(f64::NAN);
-        Spread { p50: q(0.5), p95: q(0.95), max: q(1.0), n: v.len() }
-    }
+/// The spread of the finite values among `values` (the sweep's `Stats`); None when none is.
+fn spread(values: impl Iterator<Item = f64>) -> Option<Stats> {
+    Stats::of(&values.filter(|x| x.is_finite()).collect::<Vec<f64>>())
 }
 
 /// What `--plants` prints and plots: the spreads over the plants.
@@ -29,11 +17,11 @@ impl Spread {
 pub struct StudySummary {
     pub plants: usize,
     pub failed: usize,
-    pub before_rms_mm: Spread,
-    pub after_rms_mm: Spread,
+    pub before_rms_mm: Option<Stats>,
+    pub after_rms_mm: Option<Stats>,
     pub after_within_0_05_mm: usize,
-    pub by_poses: Vec<(usize, Spread)>,
-    pub by_tracker_noise_mm: Vec<(f64, Spread)>,
+    pub by_poses: Vec<(usize, Option<Stats>)>,
+    pub by_tracker_noise_mm: Vec<(f64, Option<Stats>)>,
     pub experiments: Vec<ExperimentSummary>,
 }
 
@@ -41,12 +29,12 @@ pub struct StudySummary {
 pub struct ExperimentSummary {
     pub experiment: String,
     pub controller: String,
-    pub nominal_sse_mm: Spread,
-    pub calibrated_sse_mm: Spread,
-    pub nominal_end_error_mm: Spread,
-    pub calibrated_end_error_mm: Spread,
-    pub nominal_tracking_rms_mm: Spread,
-    pub calibrated_tracking_rms_mm: Spread,
+    pub nominal_sse_mm: Option<Stats>,
+    pub calibrated_sse_mm: Option<Stats>,
+    pub nominal_end_error_mm: Option<Stats>,
+    pub calibrated_end_error_mm: Option<Stats>,
+    pub nominal_tracking_rms_mm: Option<Stats>,
+    pub calibrated_tracking_rms_mm: Option<Stats>,
     pub failed_runs: usize,
 }
 
@@ -54,16 +42,14 @@ impl StudySummary {
     /// The spreads over `plants` (failed plants left out and counted).
     pub fn of(plants: &[PlantCalibration]) -> StudySummary {
         let ok: Vec<&PlantCalibration> = plants.iter().filter(|p| p.failure.is_none()).collect();
-        let rms = |f: fn(&PlantCalibration) -> Option<Accuracy>| Spread::of(ok.iter().filter_map(|p| f(p).map(|a| a.rms_mm)));
+        let rms = |f: fn(&PlantCalibration) -> Option<Accuracy>| spread(ok.iter().filter_map(|p| f(p).map(|a| a.rms_mm)));
         let first = ok.first();
         let by_poses = first.map_or(Vec::new(), |p| {
-            (0..p.by_poses.len())
-                .map(|k| (p.by_poses[k].0, Spread::of(ok.iter().filter_map(|q| q.by_poses[k].1.map(|a| a.rms_mm)))))
-                .collect()
+            (0..p.by_poses.len()).map(|k| (p.by_poses[k].0, spread(ok.iter().filter_map(|q| q.by_poses[k].1.map(|a| a.rms_mm))))).collect()
         });
         let by_tracker_noise_mm = first.map_or(Vec::new(), |p| {
             (0..p.by_tracker_noise.len())
-                .map(|k| (p.by_tracker_noise[k].0, Spread::of(ok.iter().filter_map(|q| q.by_tracker_noise[k].1.map(|a| a.rms_mm)))))
+                .map(|k| (p.by_tracker_noise[k].0, spread(ok.iter().filter_map(|q| q.by_tracker_noise[k].1.map(|a| a.rms_mm)))))
                 .collect()
         });
         let experiments = first.map_or(Vec::new(), |p| {
@@ -73,12 +59,12 @@ impl StudySummary {
                     ExperimentSummary {
                         experiment: p.experiments[k].experiment.clone(),
                         controller: p.experiments[k].controller.clone(),
-                        nominal_sse_mm: Spread::of(runs().filter_map(|r| r.nominal.sse_mm)),
-                        calibrated_sse_mm: Spread::of(runs().filter_map(|r| r.calibrated.sse_mm)),
-                        nominal_end_error_mm: Spread::of(runs().filter_map(|r| r.nominal.end_error_mm)),
-                        calibrated_end_error_mm: Spread::of(runs().filter_map(|r| r.calibrated.end_error_mm)),
-                        nominal_tracking_rms_mm: Spread::of(runs().filter_map(|r| r.nominal.tracking_rms_mm)),
-                        calibrated_tracking_rms_mm: Spread::of(runs().filter_map(|r| r.calibrated.tracking_rms_mm)),
+                        nominal_sse_mm: spread(runs().filter_map(|r| r.nominal.sse_mm)),
+                        calibrated_sse_mm: spread(runs().filter_map(|r| r.calibrated.sse_mm)),
+                        nominal_end_error_mm: spread(runs().filter_map(|r| r.nominal.end_error_mm)),
+                        calibrated_end_error_mm: spread(runs().filter_map(|r| r.calibrated.end_error_mm)),
+                        nominal_tracking_rms_mm: spread(runs().filter_map(|r| r.nominal.tracking_rms_mm)),
+                        calibrated_tracking_rms_mm: spread(runs().filter_map(|r| r.calibrated.tracking_rms_mm)),
                         failed_runs: runs().filter(|r| r.nominal.failure.is_some() || r.calibrated.failure.is_some()).count(),
                     }
                 })
