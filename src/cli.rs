@@ -160,6 +160,16 @@ pub fn shipped(relative: &str) -> PathBuf {
     }
 }
 
+/// A path as a report names it: relative to the repository when it lies inside it, so
+/// that a report says the same on every machine; otherwise as given.
+pub fn repo_relative(path: &Path) -> String {
+    let repo = Path::new(env!("CARGO_MANIFEST_DIR"));
+    match (path.canonicalize(), repo.canonicalize()) {
+        (Ok(p), Ok(r)) => p.strip_prefix(&r).map_or_else(|_| path.display().to_string(), |rel| rel.display().to_string()),
+        _ => path.display().to_string(),
+    }
+}
+
 /// The scenario `cargo run --release` runs.
 pub fn default_scenario() -> PathBuf {
     shipped("scenarios/paper_step.toml")

@@ -40,6 +40,10 @@ const CASES: &[(&str, &[&str])] = &[
         &["trajectory_short_target.toml", "line 43, column 13", "key `trajectory.target_mm`", "expected an array of length 3"],
     ),
     (
+        "trajectory_long_target.toml",
+        &["trajectory_long_target.toml", "line 43, column 13", "key `trajectory.target_mm`", "length 3", "found 4"],
+    ),
+    (
         "trajectory_minimal_short_target.toml",
         &["trajectory_minimal_short_target.toml", "line 12, column 13", "key `trajectory.target_mm`", "length 3"],
     ),
@@ -109,8 +113,57 @@ const CASES: &[(&str, &[&str])] = &[
     ("model_calibration_unknown_key.toml", &["unknown_key.calibration.toml", "rod_c_length_error_mm", "unknown field"]),
     (
         "model_calibration_wrong_encoders.toml",
-        &["model_calibration_wrong_encoders.toml", "key `model_calibration`", "good.calibration.toml", "identified on Arm encoders"],
+        &[
+            "model_calibration_wrong_encoders.toml",
+            "line 2, column 21",
+            "key `model_calibration`",
+            "good.calibration.toml",
+            "identified on Arm encoders",
+        ],
     ),
+    // arrays of the wrong length, per-arm values in the user's words
+    (
+        "payload_offset_four_elements.toml",
+        &["payload_offset_four_elements.toml", "line 54, column 29", "key `plant.unknown_payload_offset_mm`", "length 3", "found 4"],
+    ),
+    (
+        "per_arm_two_elements.toml",
+        &[
+            "per_arm_two_elements.toml",
+            "line 54, column 24",
+            "key `plant.gear_stiffness_scale`",
+            "array of 3 numbers (one per arm); found an array of 2",
+        ],
+    ),
+    (
+        "per_arm_string.toml",
+        &["per_arm_string.toml", "key `plant.gear_stiffness_scale`", "a number (all three arms), or an array of 3 numbers"],
+    ),
+    // checks that need the model, located at their key
+    (
+        "backlash_beyond_play_limit.toml",
+        &["backlash_beyond_play_limit.toml", "line 54, column 18", "key `plant.backlash_scale`", "0.2 rad"],
+    ),
+    (
+        "static_friction_below_coulomb.toml",
+        &["static_friction_below_coulomb.toml", "line 54, column 25", "key `plant.static_friction_scale`", "below the Coulomb level"],
+    ),
+    (
+        "computed_torque_above_nyquist.toml",
+        &["computed_torque_above_nyquist.toml", "line 48, column 16", "key `controller.computed_torque.bandwidth_hz`", "Nyquist"],
+    ),
+    (
+        "ideal_drivetrain_with_backlash.toml",
+        &[
+            "ideal_drivetrain_with_backlash.toml",
+            "line 55, column 18",
+            "key `plant.backlash_scale`",
+            "no effect with drivetrain = \"ideal\"",
+        ],
+    ),
+    // inputs that are not regular files are refused at once, not read without end
+    ("model_calibration_device.toml", &["/dev/zero", "not a regular file"]),
+    ("model_device.toml", &["/dev/urandom", "not a regular file"]),
 ];
 
 #[test]
@@ -173,4 +226,36 @@ fn the_same_scenario_gives_byte_identical_csv() {
         texts.push(std::fs::read(&csv).unwrap());
     }
     assert_eq!(texts[0], texts[1]);
+}
+
+/// A device named as an input (the scenario itself, its model, a calibration for `kin`)
+/// is refused at once: exit 2 naming the path, within seconds, never an endless read.
+#[test]
+fn device_files_are_refused_at_once_not_read_without_end() {
+    for args in [
+        &["run", "/dev/zero"][..],
+        &["run", "tests/fixtures/bad/model_calibration_device.toml"],
+        &["kin", "fk", "--calibration", "/dev/urandom", "--", "10", "20", "30"],
+        &["calibrate", "/dev/zero"],
+    ] {
+        let mut child = Command::new(env!("CARGO_BIN_EXE_delta-twin"))
+            .args(args)
+            .current_dir(root())
+            .stdout(std::process::Stdio::piped())
+            .stderr(std::process::Stdio::piped())
+            .spawn()
+            .unwrap();
+        let started = std::time::Instant::now();
+        while child.try_wait().unwrap().is_none() {
+            if started.elapsed() > std::time::Duration::from_secs(10) {
+                child.kill().unwrap();
+                panic!("{args:?}: still reading after 10 s");
+            }
+            std::thread::sleep(std::time::Duration::from_millis(20));
+        }
+        let out = child.wait_with_output().unwrap();
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{args:?}: {err}");
+        assert!(err.contains("/dev/") && err.contains("not a regular file"), "{args:?}: {err}");
+    }
 }

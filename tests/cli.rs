@@ -113,6 +113,9 @@ fn report_writes_figures_and_markdown() {
     {
         assert!(md.contains(section), "{section}");
     }
+    // the model is named as the repository knows it, not by this machine's path
+    assert!(md.contains("Model `models/delta.urdf`"), "{}", &md[..md.len().min(400)]);
+    assert!(!md.contains(env!("CARGO_MANIFEST_DIR")), "an absolute path of this machine");
     // no temporary files are left behind
     assert!(std::fs::read_dir(dir.path()).unwrap().all(|e| !e.unwrap().file_name().to_string_lossy().contains(".tmp.")));
 }

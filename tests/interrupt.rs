@@ -121,3 +121,79 @@ fn sigint_during_a_sweep_keeps_the_finished_samples_marked_partial() {
     assert_eq!(rows as u64, 2 * finished, "one row per finished sample and controller");
     assert!(std::fs::read_to_string(dir.path().join("report.md")).unwrap().contains("PARTIAL"));
 }
+
+/// `calibrate` started on a campaign (or a study of one per plant), sent `signal` after
+/// `after`; returns the exit code and stderr.
+fn interrupted_calibrate(args: &[&str], signal: &str, after: Duration, twice: bool) -> (i32, String) {
+    let child = Command::new(env!("CARGO_BIN_EXE_delta-twin"))
+        .arg("calibrate")
+        .args(args)
+        .current_dir(root())
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    std::thread::sleep(after);
+    for _ in 0..if twice { 2 } else { 1 } {
+        assert!(Command::new("kill").args([signal, &child.id().to_string()]).status().unwrap().success());
+        std::thread::sleep(Duration::from_millis(50));
+    }
+    let out = child.wait_with_output().unwrap();
+    (out.status.code().unwrap_or(-1), String::from_utf8_lossy(&out.stderr).into_owned())
+}
+
+#[test]
+fn calibrate_stops_at_the_next_pose_on_sigint_or_sigterm_and_writes_nothing_unfinished() {
+    let dir = tempfile::tempdir().unwrap();
+    for (signal, code) in [("-INT", 130), ("-TERM", 143)] {
+        let out = dir.path().join(signal);
+        let started = Instant::now();
+        let (got, err) = interrupted_calibrate(
+            &["scenarios/calibration.toml", "--out", out.to_str().unwrap()],
+            signal,
+            Duration::from_millis(1500),
+            false,
+        );
+        assert_eq!(got, code, "{err}");
+        assert!(started.elapsed() < Duration::from_secs(3), "stopped at once: {:?}", started.elapsed());
+        assert!(err.contains("the campaign after") && err.contains("nothing identified"), "{err}");
+        assert!(!out.join("calibration.toml").exists(), "no calibration from a campaign cut short");
+    }
+}
+
+/// A study without its experiments (the campaign alone on each plant), so that plants
+/// finish every few seconds.
+fn quick_calibration_study(dir: &Path) -> PathBuf {
+    let text = std::fs::read_to_string(root().join("scenarios/calibration.toml")).unwrap();
+    let text: String = text.lines().filter(|l| !l.starts_with("experiments = ")).map(|l| format!("{l}\n")).collect();
+    let file = dir.join("study.toml");
+    std::fs::write(&file, format!("model = {:?}\n{text}", root().join("models/delta.urdf").display().to_string())).unwrap();
+    file
+}
+
+#[test]
+fn sigint_during_a_calibration_study_keeps_the_finished_plants_marked_partial() {
+    let dir = tempfile::tempdir().unwrap();
+    let file = quick_calibration_study(dir.path());
+    let out = dir.path().join("plants");
+    // about 2 s a plant on a free core: 40 take far longer than the 15 s given, even when
+    // the other tests of this file share the two cores
+    let args = ["--plants", "40", "--jobs", "2", "--out", out.to_str().unwrap()];
+    let (code, err) = interrupted_calibrate(&[&[file.to_str().unwrap()][..], &args].concat(), "-INT", Duration::from_secs(15), false);
+    assert_eq!(code, 130, "{err}");
+    assert!(err.contains("finished plants are written, marked partial"), "{err}");
+    let v: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(out.join("plants.json")).unwrap()).unwrap();
+    assert_eq!(v["partial"], true);
+    let plants = v["plants"].as_array().unwrap();
+    assert!((1..40).contains(&plants.len()), "{} plants finished", plants.len());
+    assert!(plants.iter().all(|p| p["failure"].is_null() && p["after"]["rms_mm"].as_f64().unwrap() < 0.05), "finished plants are whole");
+    assert!(out.join("study.png").is_file(), "the figures of the plants done");
+    // a second signal exits at once; what is in the folder is whole
+    let again = dir.path().join("again");
+    let args = ["--plants", "20", "--jobs", "2", "--out", again.to_str().unwrap()];
+    let (code, _) = interrupted_calibrate(&[&[file.to_str().unwrap()][..], &args].concat(), "-INT", Duration::from_secs(2), true);
+    assert_eq!(code, 130);
+    if let Ok(text) = std::fs::read_to_string(again.join("plants.json")) {
+        serde_json::from_str::<serde_json::Value>(&text).expect("a whole plants.json");
+    }
+}

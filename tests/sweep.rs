@@ -149,6 +149,15 @@ const BAD: &[(&str, &[&str])] = &[
     ("plant_zero_scale.toml", &["plant.rod_mass_scale", "scale > 0"]),
     ("plant_unknown_key.toml", &["plant.friction_scale", "unknown field"]),
     ("plant_efficiency_above_one.toml", &["plant.gearhead_efficiency_scale", "exceeds an efficiency of 1"]),
+    // an unclipped normal reaches scales ≤ 0: refused at load, never simulated
+    (
+        "uncertainty_unclipped_normal_on_a_scale.toml",
+        &["line 85", "uncertainty.gear_stiffness_scale", "unclipped normal", "clip = [lo, hi]", "scale > 0"],
+    ),
+    ("uncertainty_uniform_three_bounds.toml", &["line 84", "uncertainty.winding_resistance_scale", "length 2", "found 3"]),
+    ("uncertainty_clip_three_bounds.toml", &["line 84", "uncertainty.winding_resistance_scale", "length 2", "found 3"]),
+    ("uncertainty_drivetrain.toml", &["line 85", "uncertainty.drivetrain", "uniform = [lo, hi]", "is not drawn"]),
+    ("uncertainty_backlash_on_ideal_gear.toml", &["uncertainty.backlash_scale", "no effect with drivetrain = \"ideal\""]),
 ];
 
 #[test]
@@ -308,4 +317,19 @@ fn flat_metric(result: &serde_json::Value, column: &str) -> Option<String> {
         serde_json::Value::Null => String::new(),
         v => format!("{}", v.as_f64()?),
     })
+}
+
+/// A plant drawn by a study passes the checks `run` puts a scenario's own through: the
+/// runner refuses an impossible one, which a sweep records as a failed sample.
+#[test]
+fn the_runner_refuses_a_plant_that_run_would_refuse() {
+    use delta_twin_core::config::Scenario;
+    use delta_twin_core::plant::PerArm;
+    use delta_twin_core::sim::{prepare, Runner};
+    let mut s = Scenario::load(&root().join("scenarios/paper_step.toml")).unwrap();
+    s.duration_s = 0.1;
+    let model = prepare(&mut s).unwrap();
+    s.plant.gear_stiffness_scale = PerArm::Shared(-0.796);
+    let e = Runner::new(&model, &s).run_controller("pid", Vec::new()).unwrap_err().to_string();
+    assert!(e.contains("plant.gear_stiffness_scale") && e.contains("must be a finite scale > 0"), "{e}");
 }

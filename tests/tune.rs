@@ -145,3 +145,25 @@ fn report_adds_the_tuned_controllers_it_finds() {
         |label: &str| -> f64 { section.lines().find(|l| l.starts_with(label)).unwrap().split('|').nth(5).unwrap().trim().parse().unwrap() };
     assert!(peak("| pid (tuned") < peak("| pid (shipped"), "{section}");
 }
+
+/// The comparison table carries this tune's row wherever `--out` puts it (it was read
+/// from `<parent>/<controller>/best.toml`, so only a folder named after the controller had it).
+#[test]
+fn comparison_md_has_the_tuned_row_for_any_out_folder() {
+    let dir = tempfile::tempdir().unwrap();
+    let file = quick_tune(dir.path(), "search_physics = { substeps = 2, pgs_iterations = 1 }");
+    let out = dir.path().join("my_first_try");
+    let v = tune(&file, "pid", &out, &["--budget", "8"]);
+    let table = std::fs::read_to_string(out.join("comparison.md")).unwrap();
+    assert!(table.contains("| pid (tuned) |"), "{table}");
+    let labels: Vec<&str> = v["tune"]["comparison"].as_array().unwrap().iter().map(|r| r["label"].as_str().unwrap()).collect();
+    assert_eq!(labels.iter().filter(|l| **l == "pid (tuned)").count(), 1, "{labels:?}");
+}
+
+#[test]
+fn a_budget_below_one_generation_names_the_minimum() {
+    let o = delta_twin(&["tune", "scenarios/tune_paper.toml", "--controller", "pid", "--budget", "3", "--out", "/nonexistent/never"]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(err.contains("budget of 3") && err.contains("the smallest budget is 8"), "{err}");
+}

@@ -42,7 +42,10 @@ pub fn run(args: CalibrateArgs) -> Result<()> {
     if let Some(n) = args.plants {
         return study(&args, &file, &s, &model, &c, n, started);
     }
-    let report = calibrate(&s, &model, &c, &|k, r| file.bad(k, r)).map_err(|e| file.located(e))?;
+    let report = calibrate(&s, &model, &c, &|k, r| file.bad(k, r), crate::interrupt::token()).map_err(|e| match e {
+        Error::Cancelled(what) => Error::Cancelled(format!("{what}; nothing identified, no file written")),
+        e => file.located(e),
+    })?;
     let out = args.out.unwrap_or_else(|| PathBuf::from("out/calibrate").join(s.display_name()));
     std::fs::create_dir_all(&out).map_err(|e| Error::Write { file: out.clone(), reason: e.to_string() })?;
     let header = format!(
@@ -50,6 +53,9 @@ pub fn run(args: CalibrateArgs) -> Result<()> {
          # model_calibration = \"<this file>\" (the true plant stays the scenario's [plant]).\n",
         args.file.display()
     );
+    for w in &report.warnings {
+        eprintln!("warning: {w}");
+    }
     let calibration = ModelCalibration::of(&report.calibrated, s.sensors.encoder_location);
     write_bytes(&out.join("calibration.toml"), calibration.to_toml(&header).as_bytes())?;
     write_bytes(&out.join("report.md"), markdown(&report, &args.file.display().to_string()).as_bytes())?;
@@ -92,21 +98,29 @@ fn summary(r: &CalibrationReport) -> String {
         "  fit residual RMS {:.4} mm, {} evaluations ({})",
         r.identification.residual_rms_mm, r.identification.evaluations, r.identification.termination
     );
+    for w in &r.warnings {
+        let _ = writeln!(s, "  warning: {w}");
+    }
     s
 }
 
 fn markdown(r: &CalibrationReport, file: &str) -> String {
     let mut s = format!("# Calibration of `{file}`\n\n```\n{}```\n\n", summary(r));
-    s.push_str("| parameter | identified | standard error | truth | (identified − truth) / se |\n|---|---|---|---|---|\n");
+    s.push_str(
+        "The truth is the simulated machine's. A parameter that another merges into identifies both: it is judged \
+         against its own truth plus the merged one's (the identified quantity's truth).\n\n",
+    );
+    s.push_str("| parameter | identified | standard error | own truth | identified quantity's truth | (identified − identified quantity's truth) / se |\n|---|---|---|---|---|---|\n");
     for p in &r.identification.identified {
         let _ = writeln!(
             s,
-            "| {} | {:.5} | {:.5} | {:.5} | {:+.2} |",
+            "| {} | {:.5} | {:.5} | {:.5} | {:.5} | {:+.2} |",
             p.name,
             p.value,
             p.standard_error,
             p.truth,
-            (p.value - p.truth) / p.standard_error
+            p.identified_truth,
+            (p.value - p.identified_truth) / p.standard_error
         );
     }
     s.push_str("\n![error map](error_map.png)\n\n![singular values](singular_values.png)\n");
@@ -128,20 +142,31 @@ fn study(
     }
     let jobs = args.jobs.unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get())).max(1);
     let bad = |k: String, r: String| file.bad(k, r);
-    let (keys, plants) = over_plants(s, model, c, n, jobs, &bad).map_err(|e| file.located(e))?;
+    let outcome = over_plants(s, model, c, n, jobs, &bad, crate::interrupt::token()).map_err(|e| file.located(e))?;
     let out = args.out.clone().unwrap_or_else(|| PathBuf::from("out/calibrate").join(format!("{}_plants", s.display_name())));
     std::fs::create_dir_all(&out).map_err(|e| Error::Write { file: out.clone(), reason: e.to_string() })?;
-    let doc = serde_json::json!({ "keys": keys, "plants": plants });
-    write_bytes(&out.join("plants.json"), (serde_json::to_string_pretty(&doc).unwrap_or_default() + "\n").as_bytes())?;
-    let summary = StudySummary::of(&plants);
-    crate::plots::calibration::study(&out, &summary)?;
+    // plants.json says itself when an interrupt left plants out; each file is written whole
+    write_bytes(&out.join("plants.json"), (serde_json::to_string_pretty(&outcome).unwrap_or_default() + "\n").as_bytes())?;
+    let summary = StudySummary::of(&outcome.plants);
+    if !outcome.plants.is_empty() {
+        crate::plots::calibration::study(&out, &summary)?;
+    }
+    let partial = if outcome.partial { format!(" (PARTIAL: {} of {n} plants, interrupted)", outcome.plants.len()) } else { String::new() };
     if args.json {
-        print_json(&serde_json::json!({ "study": summary, "out": out, "wall_s": started.elapsed().as_secs_f64() }));
+        print_json(
+            &serde_json::json!({ "study": summary, "partial": outcome.partial, "out": out, "wall_s": started.elapsed().as_secs_f64() }),
+        );
     } else {
         print!("{}", study_text(&summary));
-        println!("wrote plants.json and study.png/svg in {} ({:.1} s)", out.display(), started.elapsed().as_secs_f64());
+        println!("wrote plants.json and study.png/svg in {}{partial} ({:.1} s)", out.display(), started.elapsed().as_secs_f64());
     }
-    Ok(())
+    match outcome.partial {
+        true => Err(Error::Cancelled(format!(
+            "calibrate --plants {n}; the {} finished plants are written, marked partial",
+            outcome.plants.len()
+        ))),
+        false => Ok(()),
+    }
 }
 
 fn study_text(s: &StudySummary) -> String {

@@ -46,7 +46,7 @@ struct EvalOut {
 /// Reads a fuzzy rule base from a TOML file: either a whole file of rule-base keys,
 /// or a scenario with `[controller.fuzzy.rule_base]`.
 pub fn load_config(path: &Path) -> Result<FuzzyConfig> {
-    let text = std::fs::read_to_string(path).map_err(|e| Error::Read { file: path.into(), reason: e.to_string() })?;
+    let text = delta_twin_core::read_text(path)?;
     let value: toml::Table = toml::from_str(&text).map_err(|e| delta_twin_core::config::toml_error(path, &text, e))?;
     let section =
         value.get("controller").and_then(|c| c.get("fuzzy")).and_then(|f| f.get("rule_base")).cloned().unwrap_or(toml::Value::Table(value));

@@ -196,9 +196,8 @@ pub fn run(out: Option<PathBuf>, json: bool, studies: &super::results::StudyArgs
 /// "Tuned at equal budget": the shipped K0 beside each controller that `tune` left in
 /// `tuned/<controller>/best.toml` (the default output of `tune`).
 fn tuned_section(tuned: &std::path::Path) -> Result<String> {
-    use delta_twin_core::study::comparison::{comparison_markdown, read_best, shipped_and_tuned};
-    let kinds = delta_twin_core::control::Registry::builtin().kinds();
-    let found: Vec<&str> = kinds.iter().copied().filter(|k| read_best(&tuned.join(k)).is_some()).collect();
+    use delta_twin_core::study::comparison::{comparison_markdown, shipped_and_tuned, tuned_in};
+    let found = tuned_in(tuned);
     let mut s = String::from("\n## Tuned at equal budget\n\n");
     if found.is_empty() {
         let _ = writeln!(s, "No tuned controllers in `{}`: run `delta-twin tune scenarios/tune_paper.toml --controller pid` and `--controller fuzzy_pid` (same cost, same budget) to add them here.", tuned.display());
@@ -209,8 +208,8 @@ fn tuned_section(tuned: &std::path::Path) -> Result<String> {
         v["budget"].as_u64()
     };
     let label = |k: &str| format!("{k} (tuned, {} evaluations)", budget(k).map_or("?".into(), |b| b.to_string()));
-    let rows = shipped_and_tuned(&scenarios_dir(), Some(tuned), None, &label)?;
-    let table = comparison_markdown(&rows, found.iter().filter_map(|k| budget(k)).max().unwrap_or(0) as usize);
+    let rows = shipped_and_tuned(&scenarios_dir(), &found, None, &label)?;
+    let table = comparison_markdown(&rows, found.iter().filter_map(|(k, _)| budget(k)).max().unwrap_or(0) as usize);
     // the table's own title is this section's
     s.push_str(table.split_once("\n\n").map_or(table.as_str(), |(_, rest)| rest));
     Ok(s)
@@ -223,7 +222,7 @@ fn report_markdown(step: &Runs, literal: &Runs, dist: &Runs, sine: &Runs) -> Str
         s,
         "Model `{}`; scenarios `paper_step`, `paper_disturbance`, `paper_sine` (K0 shared by both controllers). \
 The paper's figures are read from its section 5 text; the twin's are measured on FK of the encoder angles (work frame).\n",
-        step.scenario.model_path().display()
+        crate::cli::repo_relative(&step.scenario.model_path())
     );
     let _ = writeln!(s, "## Step to (200, 150, −100) mm (Fig. 5)\n");
     let _ = writeln!(s, "| axis | paper PID: settles / SSE | paper fuzzy: settles / SSE | twin PID: settling s / overshoot % / SSE mm | twin fuzzy: settling s / overshoot % / SSE mm | twin fuzzy, paper's literal ±0.01 |");

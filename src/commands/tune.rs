@@ -8,6 +8,7 @@ use std::path::PathBuf;
 
 use crate::cli::print_json;
 use crate::outputs::tune_files;
+use delta_twin_core::config::same_file;
 use delta_twin_core::study::comparison::{self as outputs, Row, TuneReport};
 use delta_twin_core::study::tune::{self, Tuning};
 use delta_twin_core::{Error, Result};
@@ -51,6 +52,7 @@ pub fn run(args: TuneArgs) -> Result<()> {
     }
     let jobs = args.jobs.unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get())).max(1);
     let mut t = Tuning::load(&args.file, &args.controller, args.robust, args.seed)?;
+    tune::check_budget(args.budget, t.space.params.len())?;
     t.search_engine = args.engine;
     t.cancel = crate::interrupt::token().clone();
     let out = args.out.unwrap_or_else(|| PathBuf::from("out/tune").join(&args.controller));
@@ -79,7 +81,8 @@ pub fn run(args: TuneArgs) -> Result<()> {
         b.finish_and_clear();
     }
     if history.is_empty() {
-        return Err(Error::Input(format!("--budget {} is smaller than one CMA-ES generation", args.budget)));
+        // optimize refuses a budget below one generation, so only an interrupt leaves none
+        return Err(Error::Cancelled("the tune, before its first generation finished; nothing written".into()));
     }
     // after an interrupt the runs would stop at once: keep the search's ranking as it is
     let interrupted = t.cancel.is_cancelled();
@@ -115,7 +118,11 @@ pub fn run(args: TuneArgs) -> Result<()> {
     // the shipped K0 and every tuned controller found beside this one, on the paper's experiments
     // the robustness study's pass rate over 40 of its plants (not the tune's M)
     let robust = args.robust.map(|_| (ROBUST_TABLE_SAMPLES, args.seed));
-    let rows: Vec<Row> = outputs::shipped_and_tuned(&crate::cli::scenarios_dir(), out.parent(), robust, &|k| format!("{k} (tuned)"))?;
+    // this tune's own best.toml wherever --out put it, beside the other kinds tuned next to it
+    let mut tuned = out.parent().map(outputs::tuned_in).unwrap_or_default();
+    tuned.retain(|(name, dir)| *name != args.controller && !same_file(dir, &out));
+    tuned.push((args.controller.clone(), out.clone()));
+    let rows: Vec<Row> = outputs::shipped_and_tuned(&crate::cli::scenarios_dir(), &tuned, robust, &|k| format!("{k} (tuned)"))?;
     tune_files::write(&out, "comparison.md", &outputs::comparison_markdown(&rows, args.budget), &mut files)?;
     let report = TuneReport {
         controller: &args.controller,

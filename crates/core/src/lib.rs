@@ -22,7 +22,9 @@
 pub mod config;
 pub mod control;
 mod error;
+mod fixed_array;
 pub mod fmi;
+mod input_file;
 pub mod kinematics;
 mod model;
 pub mod plant;
@@ -32,4 +34,5 @@ pub mod sim;
 pub mod study;
 
 pub use error::{Error, Result};
+pub use input_file::{read_bytes, read_text, MAX_INPUT_BYTES};
 pub use model::{DeltaModel, DEFAULT_MODEL};

@@ -335,3 +335,32 @@ fn the_fk_outputs_use_the_exported_calibration() {
     assert!(without > 0.2, "the nominal FK must miss the built machine: {without} mm");
     assert!(with < 0.005, "the calibrated FK must meet it: {with} mm");
 }
+
+/// A calibration's offsets are counts of the encoders it was identified on: switching
+/// the plant to the other encoders would leave the FK outputs off by the gear's play
+/// and offsets, so initialization refuses it and says why, as `run` and `export` do.
+#[test]
+fn arm_encoders_on_a_motor_side_calibration_are_refused_at_initialization() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = root().join("../../scenarios/calibration.toml");
+    let text = std::fs::read_to_string(&path).unwrap().replace("encoder_location = \"arm\"", "encoder_location = \"motor\"");
+    let motor_side = Scenario::parse(&text, &path).unwrap();
+    let calibration = delta_twin_core::config::ModelCalibration::of(&motor_side.plant, motor_side.sensors.encoder_location);
+    std::fs::write(dir.path().join("calibration.toml"), calibration.to_toml("")).unwrap();
+    let head =
+        format!("model = {:?}\nmodel_calibration = \"calibration.toml\"\n", root().join("../../models/delta.urdf").display().to_string());
+    let s = Scenario::parse(&format!("{head}{text}"), &dir.path().join("motor_side.toml")).unwrap();
+    let fmu = Fmu::unpacked_from(&s);
+    // as exported, it initializes
+    Instance::initialized(&fmu);
+    let i = Instance::new(&fmu, &guid(), 1);
+    let (vr, on) = (Var::ArmEncoders as c_uint, 1);
+    assert_eq!(unsafe { fmi2SetBoolean(i.c, &vr, 1, &on) }, OK);
+    unsafe {
+        assert_eq!(fmi2SetupExperiment(i.c, 0, 0.0, 0.0, 0, 0.0), OK);
+        assert_eq!(fmi2EnterInitializationMode(i.c), OK);
+        assert_eq!(fmi2ExitInitializationMode(i.c), ERROR, "{:?}", i.messages());
+    }
+    let log = i.messages().join("\n");
+    assert!(log.contains("arm_encoders") && log.contains("identified on Motor encoders"), "{log}");
+}

@@ -22,6 +22,7 @@ pub struct PoseGrid {
     /// Half-width of the grid in x and y (mm).
     pub half_width_mm: f64,
     /// Lowest and highest z (mm, work frame: 0 is home, z up).
+    #[serde(deserialize_with = "crate::fixed_array::exact")]
     pub z_mm: [f64; 2],
     pub step_mm: f64,
 }
@@ -39,6 +40,7 @@ pub struct CalibrationSection {
     pub poses: usize,
     pub pose_selection: PoseSelection,
     /// Or the poses themselves (work frame, mm); then `poses` and `pose_selection` are unused.
+    #[serde(default, deserialize_with = "crate::fixed_array::exact_list_option")]
     pub poses_mm: Option<Vec<[f64; 3]>>,
     /// Poses measured to judge the result, never used to identify it.
     pub validation_poses: usize,

@@ -14,4 +14,4 @@ pub use model_calibration::ModelCalibration;
 pub use scenario::{same_file, ControlSection, OutputSection, Scenario};
 pub use scenario_file::ScenarioFile;
 pub use study_tables::*;
-pub use toml_error::{locate, spanned_error, toml_error};
+pub use toml_error::{locate, locate_in, spanned_error, toml_error};

@@ -42,7 +42,7 @@ impl ModelCalibration {
     }
 
     pub fn load(path: &Path) -> Result<Self> {
-        let text = std::fs::read_to_string(path).map_err(|e| Error::Read { file: path.into(), reason: e.to_string() })?;
+        let text = crate::read_text(path)?;
         let c: ModelCalibration = toml::from_str(&text).map_err(|e| toml_error(path, &text, e))?;
         let bad = |key: String, reason: String| Error::Scenario { file: path.into(), location: String::new(), key, reason };
         c.identified.validate().map_err(|(k, r)| bad(format!("identified.{k}"), r))?;

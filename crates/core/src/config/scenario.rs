@@ -152,7 +152,7 @@ impl Scenario {
 
     /// Loads a scenario whose controllers may be of the kinds `registry` adds.
     pub fn load_with(path: &Path, registry: &Registry) -> Result<Self> {
-        let bytes = std::fs::read(path).map_err(|e| Error::Read { file: path.into(), reason: e.to_string() })?;
+        let bytes = crate::read_bytes(path)?;
         let text = String::from_utf8(bytes).map_err(|_| Error::Scenario {
             file: path.into(),
             location: String::new(),
@@ -186,6 +186,15 @@ impl Scenario {
         // a range check names its key; the document knows where that key's value is
         s.validate().map_err(|e| toml_error::locate(e, doc.get_ref(), text))?;
         Ok(s)
+    }
+
+    /// Adds the line and column of the key an error names, when this scenario's file
+    /// has that key: for the checks that need the model, made after the file was parsed.
+    pub fn located(&self, e: Error) -> Error {
+        match (&e, crate::read_text(&self.source)) {
+            (Error::Scenario { file, .. }, Ok(text)) if *file == self.source => toml_error::locate_in(e, &text),
+            _ => e,
+        }
     }
 
     fn bad(&self, key: impl Into<String>, reason: impl Into<String>) -> Error {

@@ -5,7 +5,7 @@
 use std::path::{Path, PathBuf};
 
 use super::scenario::Scenario;
-use super::toml_error::{locate, toml_error};
+use super::toml_error::{locate_in, toml_error};
 use crate::control::Registry;
 use crate::error::{Error, Result};
 
@@ -24,7 +24,7 @@ impl ScenarioFile {
     /// With the controller kinds of `registry` (yours beside the built-in ones).
     pub fn load_with(path: &Path, registry: &Registry) -> Result<Self> {
         let scenario = Scenario::load_with(path, registry)?;
-        let text = std::fs::read_to_string(path).map_err(|e| Error::Read { file: path.into(), reason: e.to_string() })?;
+        let text = crate::read_text(path)?;
         let document = toml::from_str(&text).map_err(|e| toml_error(path, &text, e))?;
         Ok(ScenarioFile { scenario, document, path: path.into(), text })
     }
@@ -36,10 +36,7 @@ impl ScenarioFile {
 
     /// Adds the location of the key an error names, when it names one in this file.
     pub fn located(&self, e: Error) -> Error {
-        match toml::de::DeTable::parse(&self.text) {
-            Ok(spans) => locate(e, spans.get_ref(), &self.text),
-            Err(_) => e,
-        }
+        locate_in(e, &self.text)
     }
 
     /// The file's table with `edit` applied and the model (and its calibration) by

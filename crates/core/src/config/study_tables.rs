@@ -7,19 +7,22 @@ use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
+#[serde(deny_unknown_fields, expecting = "a table `{ mean, sd }`, with `clip = [lo, hi]` to truncate it")]
 pub struct NormalSpec {
     pub mean: f64,
     pub sd: f64,
-    #[serde(default)]
+    #[serde(default, deserialize_with = "crate::fixed_array::exact_option")]
     pub clip: Option<[f64; 2]>,
 }
 
 /// One `[uncertainty]` key's entry as written in the file.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
+#[serde(
+    deny_unknown_fields,
+    expecting = "a table with `uniform = [lo, hi]` or `normal = { mean, sd, clip = [lo, hi] }`, and `per_arm = true` to draw each arm on its own (a [plant] key that is not a number, such as `drivetrain`, is not drawn)"
+)]
 pub struct UncertainKeySpec {
-    #[serde(default)]
+    #[serde(default, deserialize_with = "crate::fixed_array::exact_option")]
     pub uniform: Option<[f64; 2]>,
     #[serde(default)]
     pub normal: Option<NormalSpec>,
@@ -56,6 +59,7 @@ pub enum ParamScale {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct ParamSpec {
+    #[serde(deserialize_with = "crate::fixed_array::exact")]
     pub bounds: [f64; 2],
     #[serde(default)]
     pub scale: ParamScale,

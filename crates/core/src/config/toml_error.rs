@@ -69,6 +69,14 @@ pub fn locate(e: Error, doc: &toml::de::DeTable<'_>, text: &str) -> Error {
     }
 }
 
+/// [`locate`] in the text of a document (parsed here; an unparsable one leaves `e` as it is).
+pub fn locate_in(e: Error, text: &str) -> Error {
+    match toml::de::DeTable::parse(text) {
+        Ok(doc) => locate(e, doc.get_ref(), text),
+        Err(_) => e,
+    }
+}
+
 /// The span of the value at a dotted key path with optional `[i]` indices.
 fn value_span(doc: &toml::de::DeTable<'_>, path: &str) -> Option<std::ops::Range<usize>> {
     use toml::de::DeValue;

@@ -30,7 +30,7 @@ pub struct FuzzyPidControllerConfig {
     pub ke: f64,
     pub kec: f64,
     /// Factors on (ΔKp, ΔKi, ΔKd); [1, 1, 1] is the paper's literal ±0.01.
-    #[serde(default = "unit_scale")]
+    #[serde(default = "unit_scale", deserialize_with = "crate::fixed_array::exact")]
     pub output_scale: [f64; 3],
     #[serde(default)]
     pub rule_base: FuzzyConfig,

@@ -102,7 +102,7 @@ pub fn model_description(settings: &PlantSettings) -> String {
 }
 
 fn read(p: &Path) -> Result<Vec<u8>> {
-    std::fs::read(p).map_err(|e| Error::Read { file: p.to_path_buf(), reason: e.to_string() })
+    crate::read_bytes(p)
 }
 
 /// The files of `resources/` (name inside it, bytes): the model, the calibration its

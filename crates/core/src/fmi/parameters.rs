@@ -92,7 +92,17 @@ impl FmuParameters {
         p.gear_stiffness_scale = times(p.gear_stiffness_scale, stiffness);
         p.static_friction_scale = times(p.static_friction_scale, stiction);
         if self.ideal_drivetrain {
+            // the baked scales describe the catalogue gear this switches off; the master's own must be 1
+            if let Some(k) = ["backlash_scale", "gear_stiffness_scale", "static_friction_scale"]
+                .iter()
+                .zip(self.drivetrain_scales)
+                .find_map(|(k, v)| (v != 1.0).then_some(*k))
+            {
+                return Err((k.into(), "has no effect with ideal_drivetrain = true (a rigid, play-free gear); leave it at 1".into()));
+            }
             p.drivetrain = DrivetrainModel::Ideal;
+            (p.backlash_scale, p.gear_stiffness_scale, p.static_friction_scale) =
+                (PerArm::Shared(1.0), PerArm::Shared(1.0), PerArm::Shared(1.0));
         }
         if self.arm_encoders {
             s.sensors.encoder_location = EncoderLocation::Arm;
@@ -126,6 +136,8 @@ impl FmuParameters {
 pub struct Runtime {
     model: DeltaModel,
     baked: PlantSettings,
+    /// The encoders the packed calibration's offsets were identified on, if one is packed.
+    calibrated_for: Option<EncoderLocation>,
     pub built_from: FmuParameters,
     pub session: PlantSession,
 }
@@ -135,31 +147,45 @@ impl Runtime {
     pub fn load(resources: &Path, params: &FmuParameters) -> Result<Self, String> {
         let model = DeltaModel::load(&resources.join(MODEL_FILE)).map_err(|e| e.to_string())?;
         let path = resources.join(PLANT_FILE);
-        let text = std::fs::read_to_string(&path).map_err(|e| format!("{}: cannot read: {e}", path.display()))?;
+        let text = crate::read_text(&path).map_err(|e| e.to_string())?;
         let baked: PlantSettings = toml::from_str(&text).map_err(|e| format!("{}: {e}", path.display()))?;
         baked.validate().map_err(|(k, r)| format!("{}: {k}: {r}", path.display()))?;
         let calibration = resources.join(CALIBRATION_FILE);
-        let model = match calibration.is_file() {
-            false => model,
-            true => crate::config::ModelCalibration::load(&calibration)
-                .map_err(|e| e.to_string())?
-                .apply(&model, baked.sensors.encoder_location)
-                .map_err(|(k, r)| format!("{}: {k}: {r}", calibration.display()))?,
+        let (model, calibrated_for) = match calibration.is_file() {
+            false => (model, None),
+            true => {
+                let c = crate::config::ModelCalibration::load(&calibration).map_err(|e| e.to_string())?;
+                let m = c.apply(&model, baked.sensors.encoder_location).map_err(|(k, r)| format!("{}: {k}: {r}", calibration.display()))?;
+                (m, Some(c.encoder_location))
+            }
         };
-        let session = Self::build(&model, &baked, params)?;
-        Ok(Runtime { model, baked, built_from: params.clone(), session })
+        let session = Self::build(&model, &baked, calibrated_for, params)?;
+        Ok(Runtime { model, baked, calibrated_for, built_from: params.clone(), session })
     }
 
     /// Back to rest at home, with (possibly new) parameters.
     pub fn restart(&mut self, params: &FmuParameters) -> Result<(), String> {
-        self.session = Self::build(&self.model, &self.baked, params)?;
+        self.session = Self::build(&self.model, &self.baked, self.calibrated_for, params)?;
         self.built_from = params.clone();
         Ok(())
     }
 
-    fn build(model: &DeltaModel, baked: &PlantSettings, params: &FmuParameters) -> Result<PlantSession, String> {
+    fn build(
+        model: &DeltaModel,
+        baked: &PlantSettings,
+        calibrated_for: Option<EncoderLocation>,
+        params: &FmuParameters,
+    ) -> Result<PlantSession, String> {
         let bad = |(k, r): (String, String)| format!("parameter {k}: {r}");
         let settings = params.apply(baked).map_err(bad)?;
+        // the FK outputs read the calibration, whose offsets are in its own encoders' counts
+        if let Some(c) = calibrated_for.filter(|c| *c != settings.sensors.encoder_location) {
+            return Err(format!(
+                "parameter arm_encoders: the packed {CALIBRATION_FILE} was identified on {c:?} encoders, \
+                 but the plant now reads {:?} encoders; export with a calibration identified on those",
+                settings.sensors.encoder_location
+            ));
+        }
         settings.validate().map_err(bad)?;
         TruePlant::check(model, &settings.plant).map_err(bad)?;
         TruePlant::check_sensors(model, &settings.sensors).map_err(bad)?;

@@ -6,11 +6,45 @@
 use serde::{Deserialize, Serialize};
 
 /// One value for all three arms, or one per arm.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 #[serde(untagged)]
 pub enum PerArm {
     Shared(f64),
     Each([f64; 3]),
+}
+
+/// Read by hand, so that a bad value is told in the user's words (serde's untagged
+/// enum says only that no variant matched) and a fourth arm is refused, not dropped.
+impl<'de> Deserialize<'de> for PerArm {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        struct Visitor;
+        impl<'de> serde::de::Visitor<'de> for Visitor {
+            type Value = PerArm;
+            fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+                f.write_str("a number (all three arms), or an array of 3 numbers (one per arm)")
+            }
+            fn visit_f64<E: serde::de::Error>(self, v: f64) -> Result<PerArm, E> {
+                Ok(PerArm::Shared(v))
+            }
+            fn visit_i64<E: serde::de::Error>(self, v: i64) -> Result<PerArm, E> {
+                Ok(PerArm::Shared(v as f64))
+            }
+            fn visit_u64<E: serde::de::Error>(self, v: u64) -> Result<PerArm, E> {
+                Ok(PerArm::Shared(v as f64))
+            }
+            fn visit_seq<A: serde::de::SeqAccess<'de>>(self, mut seq: A) -> Result<PerArm, A::Error> {
+                let mut arms = Vec::new();
+                while let Some(v) = seq.next_element::<f64>()? {
+                    arms.push(v);
+                }
+                let n = arms.len();
+                arms.try_into().map(PerArm::Each).map_err(|_| {
+                    serde::de::Error::custom(format!("expected a number, or an array of 3 numbers (one per arm); found an array of {n}"))
+                })
+            }
+        }
+        d.deserialize_any(Visitor)
+    }
 }
 
 impl PerArm {
@@ -49,7 +83,7 @@ pub struct PlantSection {
     #[serde(default)]
     pub unknown_payload_kg: f64,
     /// Where that load sits, from the platform centre (mm, platform frame).
-    #[serde(default)]
+    #[serde(default, deserialize_with = "crate::fixed_array::exact")]
     pub unknown_payload_offset_mm: [f64; 3],
     /// Scale on the URDF mass and inertia of each upper arm (manufacturing spread).
     #[serde(default = "one")]
@@ -284,6 +318,22 @@ impl PlantSection {
                 return bad(k, format!("{x} must be finite and within ±{limit}"));
             }
         }
+        // the ideal gear has no play, no compliance and no stiction for these to scale
+        if self.drivetrain == DrivetrainModel::Ideal {
+            let gear = [
+                ("backlash_scale", self.backlash_scale),
+                ("gear_stiffness_scale", self.gear_stiffness_scale),
+                ("static_friction_scale", self.static_friction_scale),
+            ];
+            if let Some((k, _)) = gear.iter().find(|(_, v)| v.values() != [1.0; 3]) {
+                return bad(
+                    k,
+                    "has no effect with drivetrain = \"ideal\" (a rigid, play-free gear with Coulomb friction): \
+                     remove it, or set drivetrain = \"catalogue\""
+                        .into(),
+                );
+            }
+        }
         if self.measurement_delay_samples > 1000 {
             return bad("measurement_delay_samples", format!("{} must be at most 1000", self.measurement_delay_samples));
         }
@@ -316,5 +366,38 @@ impl PlantSection {
             Some(s) => Err(("gearhead_efficiency_scale".into(), format!("{s} × the URDF's {nominal} exceeds an efficiency of 1"))),
             None => Ok(()),
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn plant(text: &str) -> Result<PlantSection, String> {
+        toml::from_str(text).map_err(|e| e.message().to_string())
+    }
+
+    #[test]
+    fn a_per_arm_key_takes_a_number_or_three_and_says_so() {
+        assert_eq!(plant("backlash_scale = 2").unwrap().backlash_scale, PerArm::Shared(2.0));
+        assert_eq!(plant("backlash_scale = [1, 2.5, 3]").unwrap().backlash_scale, PerArm::Each([1.0, 2.5, 3.0]));
+        for (text, says) in [
+            ("backlash_scale = [1, 2]", "found an array of 2"),
+            ("backlash_scale = [1, 2, 3, 4]", "found an array of 4"),
+            ("backlash_scale = \"big\"", "a number (all three arms), or an array of 3 numbers (one per arm)"),
+        ] {
+            let e = plant(text).unwrap_err();
+            assert!(e.contains(says) && !e.contains("untagged"), "{text}: {e}");
+        }
+        assert!(plant("unknown_payload_offset_mm = [0, 0, 0, 7]").unwrap_err().contains("found 4"));
+    }
+
+    #[test]
+    fn the_ideal_gear_refuses_the_keys_it_ignores() {
+        let (k, r) = plant("drivetrain = \"ideal\"\nbacklash_scale = 5").unwrap().validate().unwrap_err();
+        assert_eq!(k, "backlash_scale");
+        assert!(r.contains("no effect with drivetrain = \"ideal\""), "{r}");
+        plant("drivetrain = \"ideal\"\ncoulomb_friction_scale = 2").unwrap().validate().unwrap();
+        plant("backlash_scale = 5").unwrap().validate().unwrap();
     }
 }

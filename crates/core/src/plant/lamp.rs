@@ -7,6 +7,7 @@ use serde::{Deserialize, Serialize};
 #[serde(deny_unknown_fields)]
 pub struct LampSpec {
     /// Centre of the lamp's top face, work frame (mm).
+    #[serde(deserialize_with = "crate::fixed_array::exact")]
     pub centre_mm: [f64; 3],
     /// Radius of the lamp's top (an 8-inch inset light is about 101.6 mm).
     pub radius_mm: f64,

@@ -14,7 +14,7 @@ use crate::error::{Error, Result};
 pub const MAX_CLOSURE_GAP_M: f64 = 1e-4;
 
 pub fn load_mechanism(path: &Path) -> Result<Mechanism> {
-    let bytes = std::fs::read(path).map_err(|e| Error::Read { file: path.to_path_buf(), reason: e.to_string() })?;
+    let bytes = crate::read_bytes(path)?;
     let text = String::from_utf8(bytes).map_err(|_| Error::model(path, "file", "is not UTF-8 text (binary file?)"))?;
     parse_mechanism(&text, path)
 }

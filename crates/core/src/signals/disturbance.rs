@@ -43,7 +43,7 @@ pub struct DisturbanceSpec {
     #[serde(default)]
     pub torque_nm: f64,
     /// platform_force: base-frame force on the platform.
-    #[serde(default)]
+    #[serde(default, deserialize_with = "crate::fixed_array::exact")]
     pub force_n: [f64; 3],
     /// nozzle_jet: the tip's size on the nozzle charts (US gal/min at 4000 psi).
     pub nozzle_size: Option<f64>,

@@ -41,6 +41,7 @@ enum TrajectoryKind {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct StepSpec {
+    #[serde(deserialize_with = "crate::fixed_array::exact")]
     pub target_mm: [f64; 3],
     #[serde(default)]
     pub at_s: f64,
@@ -50,9 +51,10 @@ pub struct StepSpec {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct SineSpec {
+    #[serde(deserialize_with = "crate::fixed_array::exact")]
     pub amplitude_mm: [f64; 3],
     pub frequency_hz: f64,
-    #[serde(default)]
+    #[serde(default, deserialize_with = "crate::fixed_array::exact")]
     pub ramp_mm_per_s: [f64; 3],
     #[serde(default)]
     pub phase_deg: f64,
@@ -62,6 +64,7 @@ pub struct SineSpec {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct MinJerkSpec {
+    #[serde(deserialize_with = "crate::fixed_array::exact")]
     pub target_mm: [f64; 3],
     #[serde(default)]
     pub start_s: f64,
@@ -72,6 +75,7 @@ pub struct MinJerkSpec {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct WaypointsSpec {
+    #[serde(deserialize_with = "crate::fixed_array::exact_list")]
     pub points_mm: Vec<[f64; 3]>,
     pub segment_s: Vec<f64>,
 }
@@ -86,6 +90,7 @@ pub struct CleaningPassSpec {
     #[serde(skip)]
     pub tool_offset_m: [f64; 3],
     /// Lamp centre (top face), work frame.
+    #[serde(deserialize_with = "crate::fixed_array::exact")]
     pub lamp_mm: [f64; 3],
     pub standoff_mm: f64,
     pub clearance_above_mm: f64,

@@ -33,6 +33,10 @@ use crate::plant::TruePlant;
 /// and checks that every reference point is reachable and the `[plant]` possible.
 /// Returns the model the runs use.
 pub fn prepare(scenario: &mut Scenario) -> Result<DeltaModel> {
+    prepare_unlocated(scenario).map_err(|e| scenario.located(e))
+}
+
+fn prepare_unlocated(scenario: &mut Scenario) -> Result<DeltaModel> {
     scenario.validate()?;
     let model = scenario.load_model()?;
     scenario.trajectory.set_tool_offset(model.geometry.tool_offset(&model.mechanism));
@@ -144,6 +148,18 @@ impl<'a> Runner<'a> {
     /// One controller's closed-loop run, its metrics recorded and `observers` fed. A run
     /// stopped early (the watchdog, the lamp, a cancellation) is a report with `aborted`.
     pub fn run_controller(&self, name: &str, observers: Observers<'_>) -> Result<ControllerReport> {
+        self.run_unlocated(name, observers).map_err(|e| self.scenario.located(e))
+    }
+
+    fn run_unlocated(&self, name: &str, observers: Observers<'_>) -> Result<ControllerReport> {
+        // a plant drawn by a study meets the checks `run` puts a scenario's own through
+        self.scenario.plant.validate().map_err(|(k, r)| Error::Scenario {
+            file: self.scenario.source.clone(),
+            location: String::new(),
+            key: format!("plant.{k}"),
+            reason: r,
+        })?;
+        check_plant(self.model, self.scenario)?;
         let mut metrics = MetricsRecorder::new(self.scenario);
         let outcome = {
             let mut all: Vec<&mut dyn Observer> = vec![&mut metrics];

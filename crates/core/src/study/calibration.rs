@@ -29,7 +29,7 @@ use crate::error::{Error, Result};
 use crate::model::DeltaModel;
 use crate::plant::{standard_normal, EncoderLocation, PlantSection};
 use crate::signals::{TrajectorySpec, WaypointsSpec};
-use crate::sim::{prepare, Frame, Runner};
+use crate::sim::{prepare, CancelToken, Frame, Runner};
 
 /// One parameter: a `[plant]` key on one arm.
 #[derive(Debug, Clone, PartialEq, Serialize)]
@@ -174,8 +174,15 @@ pub struct Identifiability {
     pub singular_values: Vec<f64>,
     pub condition_number: f64,
     pub kept: Vec<String>,
-    /// (dropped parameter, the kept ones it merges into, with their coefficients).
+    /// (dropped parameter, the kept ones it merges into, with their coefficients on
+    /// the scaled columns, the larger than 0.05 only).
     pub merged: Vec<(String, Vec<(String, f64)>)>,
+    /// Per dropped parameter (its index among those asked for), how much of it each
+    /// kept parameter takes on, in the parameters' own units: kept k then identifies its
+    /// own value plus the sum of these times the dropped ones'. A list is as long as the
+    /// kept set was when its parameter was dropped (the later kept ones take none of it).
+    #[serde(skip)]
+    pub absorbed: Vec<(usize, Vec<f64>)>,
 }
 
 fn scaled(j: &DMatrix<f64>) -> DMatrix<f64> {
@@ -197,9 +204,11 @@ fn singular_values(j: &DMatrix<f64>) -> Vec<f64> {
 
 pub fn identifiability(params: &[Parameter], j: &DMatrix<f64>) -> (Identifiability, Vec<usize>) {
     let s = scaled(j);
+    let norms: Vec<f64> = j.column_iter().map(|c| c.norm()).collect();
     let all = singular_values(&s);
     let mut kept: Vec<usize> = Vec::new();
     let mut merged = Vec::new();
+    let mut absorbed = Vec::new();
     for c in 0..params.len() {
         let mut trial = kept.clone();
         trial.push(c);
@@ -215,11 +224,14 @@ pub fn identifiability(params: &[Parameter], j: &DMatrix<f64>) -> (Identifiabili
                 kept.iter().zip(coef.iter()).filter(|(_, v)| v.abs() > 0.05).map(|(k, v)| (params[*k].name.clone(), *v)).collect();
             parts.sort_by(|a, b| b.1.abs().total_cmp(&a.1.abs()));
             merged.push((params[c].name.clone(), parts));
+            // J_c = Σ a_k |J_c| / |J_k| J_k: a unit of c moves kept k by that much
+            absorbed.push((c, kept.iter().zip(coef.iter()).map(|(k, a)| a * norms[c] / norms[*k].max(f64::MIN_POSITIVE)).collect()));
         }
     }
     let sv = singular_values(&s.select_columns(&kept));
     let condition_number = sv.first().copied().unwrap_or(0.0) / sv.last().copied().unwrap_or(0.0);
-    (Identifiability { singular_values: all, condition_number, kept: kept.iter().map(|k| params[*k].name.clone()).collect(), merged }, kept)
+    let names = kept.iter().map(|k| params[*k].name.clone()).collect();
+    (Identifiability { singular_values: all, condition_number, kept: names, merged, absorbed }, kept)
 }
 
 /// Greedy D-optimal choice of `n` poses among `candidates` (work frame, mm): each next
@@ -304,8 +316,9 @@ pub fn candidate_grid(model: &DeltaModel, c: &CalibrationSection) -> Vec<[f64; 3
 
 /// Runs the campaign: the file's scenario with its first controller visiting `poses`
 /// (work frame, mm), each measured at the end of its dwell. The tracker's noise is
-/// seeded by `seed` and the pose's index.
-pub fn measure(s: &Scenario, poses: &[[f64; 3]], c: &CalibrationSection, seed: u64) -> Result<Vec<Measurement>> {
+/// seeded by `seed` and the pose's index. A cancellation stops it at the next control
+/// sample: `Error::Cancelled`, saying how many poses were measured.
+pub fn measure(s: &Scenario, poses: &[[f64; 3]], c: &CalibrationSection, seed: u64, cancel: &CancelToken) -> Result<Vec<Measurement>> {
     let mut run = s.clone();
     let mut points = Vec::new();
     let mut segments = Vec::new();
@@ -321,7 +334,11 @@ pub fn measure(s: &Scenario, poses: &[[f64; 3]], c: &CalibrationSection, seed: u
     run.outputs.rerun = None;
     let model = prepare(&mut run)?;
     let mut frames: Vec<Frame> = Vec::new();
-    let report = Runner::new(&model, &run).run_controller(&run.compare[0], vec![&mut frames])?;
+    let report = Runner::new(&model, &run).cancelled_by(cancel).run_controller(&run.compare[0], vec![&mut frames])?;
+    if report.cancelled {
+        let done = (report.simulated_s / (c.move_s + c.dwell_s)).floor() as usize;
+        return Err(Error::Cancelled(format!("the campaign after {} of {} poses", done.min(poses.len()), poses.len())));
+    }
     if let Some(why) = report.aborted {
         return Err(Error::Runtime(format!("the measurement campaign stopped: {why}")));
     }
@@ -390,7 +407,12 @@ pub struct Identified {
     pub name: String,
     pub value: f64,
     pub standard_error: f64,
+    /// The parameter's own true value (the report only: the simulated machine's).
     pub truth: f64,
+    /// The true value of what it identifies: its own plus what it takes on of the
+    /// parameters merged into it (the shoulder radius takes the platform ball radius).
+    /// This is what the estimate is judged against.
+    pub identified_truth: f64,
 }
 
 #[derive(Debug, Clone, Serialize)]
@@ -402,13 +424,14 @@ pub struct Identification {
     pub termination: String,
 }
 
-/// Fits the kept parameters to the measurements (from nominal).
+/// Fits the kept parameters to the measurements (from nominal); `truth` is the
+/// simulated machine's (own, identified) value of each, for the report only.
 pub fn identify(
     model: &GeometryModel<'_>,
     kept: &[Parameter],
     m: &[Measurement],
     sigma_m: f64,
-    truth: &PlantSection,
+    truth: &[(f64, f64)],
 ) -> Result<(Identification, PlantSection)> {
     let tracker = DVector::from_iterator(3 * m.len(), m.iter().flat_map(|x| x.tracker_m));
     let problem = Problem { model, params: kept.to_vec(), measurements: m, tracker: tracker.clone(), x: vec![0.0; kept.len()] };
@@ -429,7 +452,8 @@ pub fn identify(
             name: p.name.clone(),
             value: x[k],
             standard_error: cov[(k, k)].sqrt(),
-            truth: truth.calibration_value(p.key).map_or(0.0, |v| v.arm(p.arm)),
+            truth: truth[k].0,
+            identified_truth: truth[k].1,
         })
         .collect();
     Ok((
@@ -480,6 +504,8 @@ pub struct CalibrationReport {
     pub after: Accuracy,
     pub validation: Vec<ValidationPoint>,
     pub calibrated: PlantSection,
+    /// What the user should know about the fit (a residual far above the tracker's noise).
+    pub warnings: Vec<String>,
 }
 
 #[derive(Debug, Clone, Copy, Serialize)]
@@ -506,6 +532,7 @@ pub fn campaign(
     c: &CalibrationSection,
     n: usize,
     bad: &dyn Fn(String, String) -> Error,
+    cancel: &CancelToken,
 ) -> Result<Campaign> {
     let requested = parameters(&c.parameters).map_err(|(k, r)| bad(format!("calibration.{k}"), r))?;
     if !(c.tracker_noise_mm >= 0.0 && c.tracker_noise_mm.is_finite()) {
@@ -515,6 +542,12 @@ pub fn campaign(
         if !(v > 0.0 && v.is_finite()) {
             return Err(bad(format!("calibration.{k}"), format!("{v} must be > 0")));
         }
+    }
+    if c.validation_poses == 0 {
+        return Err(bad(
+            "calibration.validation_poses".into(),
+            "must be at least 1: the result is judged on poses it was not fitted to".into(),
+        ));
     }
     let geometry = GeometryModel::new(model, s.sensors.encoder_location);
     let grid = candidate_grid(model, c);
@@ -552,21 +585,23 @@ pub fn campaign(
         ));
     }
     let validation_poses = pick(&grid, c.validation_poses, c.seed.wrapping_add(1), &poses);
-    let measured = measure(s, &poses, c, c.seed)?;
-    let validation = measure(s, &validation_poses, c, c.seed.wrapping_add(1))?;
+    let measured = measure(s, &poses, c, c.seed, cancel)?;
+    let validation = measure(s, &validation_poses, c, c.seed.wrapping_add(1), cancel)?;
     Ok(Campaign { measured, validation, requested })
 }
 
 /// Runs `[calibration]` of a prepared scenario: selects the poses, measures them and
 /// the validation poses on the true machine, checks identifiability, identifies, and
-/// judges nominal and calibrated FK on the validation poses.
+/// judges nominal and calibrated FK on the validation poses. A cancellation stops the
+/// campaign at its next control sample (`Error::Cancelled`); nothing is identified.
 pub fn calibrate(
     s: &Scenario,
     model: &DeltaModel,
     c: &CalibrationSection,
     bad: &dyn Fn(String, String) -> Error,
+    cancel: &CancelToken,
 ) -> Result<CalibrationReport> {
-    let campaign = campaign(s, model, c, c.poses, bad)?;
+    let campaign = campaign(s, model, c, c.poses, bad, cancel)?;
     fit(s, model, &campaign, campaign.measured.len(), c.tracker_noise_mm)
 }
 
@@ -583,8 +618,21 @@ pub fn fit(s: &Scenario, model: &DeltaModel, campaign: &Campaign, poses: usize, 
         .jacobian(requested, &vec![0.0; requested.len()], &measured)
         .ok_or_else(|| Error::Runtime("the nominal geometry does not assemble at a measured pose".into()))?;
     let (ident, kept) = identifiability(requested, &j);
+    let own = |p: &Parameter| s.plant.calibration_value(p.key).map_or(0.0, |v| v.arm(p.arm));
+    let truth: Vec<(f64, f64)> = kept
+        .iter()
+        .enumerate()
+        .map(|(k, c)| {
+            (
+                own(&requested[*c]),
+                own(&requested[*c])
+                    + ident.absorbed.iter().map(|(m, a)| a.get(k).copied().unwrap_or(0.0) * own(&requested[*m])).sum::<f64>(),
+            )
+        })
+        .collect();
     let kept: Vec<Parameter> = kept.into_iter().map(|k| requested[k].clone()).collect();
-    let (identification, calibrated) = identify(&geometry, &kept, &measured, sigma, &s.plant)?;
+    let (identification, calibrated) = identify(&geometry, &kept, &measured, sigma, &truth)?;
+    let warnings = residual_warning(identification.residual_rms_mm, tracker_noise_mm).into_iter().collect();
     let before = errors_mm(&geometry, &PlantSection::default(), validation);
     let after = errors_mm(&geometry, &calibrated, validation);
     Ok(CalibrationReport {
@@ -601,6 +649,24 @@ pub fn fit(s: &Scenario, model: &DeltaModel, campaign: &Campaign, poses: usize, 
             .map(|(m, (b, a))| ValidationPoint { pose_mm: m.pose_mm, before_mm: *b, after_mm: *a })
             .collect(),
         calibrated,
+        warnings,
+    })
+}
+
+/// How far above the tracker's noise a fit's residual may lie before the fit is said to
+/// miss the data: a model with every parameter that matters leaves about σ (a little
+/// less, by the degrees of freedom the fit takes), so three times σ means parameters
+/// are missing. A floor of 1 µm keeps a noiseless tracker from flagging round-off.
+pub const RESIDUAL_WARNING_RATIO: f64 = 3.0;
+
+fn residual_warning(residual_rms_mm: f64, tracker_noise_mm: f64) -> Option<String> {
+    let floor = tracker_noise_mm.max(0.001);
+    (residual_rms_mm > RESIDUAL_WARNING_RATIO * floor).then(|| {
+        format!(
+            "the fit residual {residual_rms_mm:.4} mm RMS is {:.0}× the tracker's σ {tracker_noise_mm} mm: the parameters \
+             asked for cannot explain the measurements, so the model misses some (add them to [calibration] parameters)",
+            residual_rms_mm / floor
+        )
     })
 }
 
@@ -718,9 +784,10 @@ fn study_plant(
     c: &CalibrationSection,
     experiments: &[Scenario],
     bad: &dyn Fn(String, String) -> Error,
+    cancel: &CancelToken,
 ) -> Result<PlantCalibration> {
     let most = c.study.poses.iter().copied().chain([c.poses]).max().unwrap_or(c.poses);
-    let campaign = campaign(s, model, c, most, bad)?;
+    let campaign = campaign(s, model, c, most, bad, cancel)?;
     let main = fit(s, model, &campaign, c.poses, c.tracker_noise_mm)?;
     // the file's own pose count and noise are the main fit, not fitted again
     let after = |poses: usize, noise: f64| match poses == c.poses && noise == c.tracker_noise_mm {
@@ -733,6 +800,9 @@ fn study_plant(
     let calibrated = crate::config::ModelCalibration::of(&main.calibrated, location).apply(model, location);
     let mut runs = Vec::new();
     for e in experiments {
+        if cancel.is_cancelled() {
+            return Err(Error::Cancelled("the plant's experiments".into()));
+        }
         let mut one = e.clone();
         one.plant = s.plant.clone();
         one.sensors = s.sensors.clone();
@@ -747,12 +817,16 @@ fn study_plant(
                 || EndError([0, 1, 2].map(|_| crate::sim::metrics::signal::SteadyStateError::new(crate::sim::metrics::SSE_WINDOW_S)));
             let mut ends: Vec<EndError> = one.compare.iter().map(|_| window()).collect();
             let observers = ends.iter_mut().map(|e| vec![e as &mut (dyn crate::sim::Observer + Send)]).collect();
-            match crate::sim::check_plant(m, &one).and_then(|()| crate::sim::Runner::new(m, &one).run_all(observers)) {
+            match crate::sim::check_plant(m, &one).and_then(|()| crate::sim::Runner::new(m, &one).cancelled_by(cancel).run_all(observers)) {
                 Ok(r) => r.results.iter().zip(&ends).map(|(r, e)| ExperimentErrors::of(r, e)).collect(),
                 Err(e) => vec![ExperimentErrors::failed(e.to_string()); one.compare.len()],
             }
         };
         let (nominal, with_calibration) = (results(Some(model)), results(calibrated.as_ref().ok()));
+        // a run the caller stopped is not a result
+        if cancel.is_cancelled() {
+            return Err(Error::Cancelled("the plant's experiments".into()));
+        }
         for ((controller, n), k) in one.compare.iter().zip(nominal).zip(with_calibration) {
             runs.push(ExperimentOnPlant { experiment: name.clone(), controller: controller.clone(), nominal: n, calibrated: k });
         }
@@ -773,7 +847,9 @@ fn study_plant(
 /// `calibrate` on `n` plants drawn from the file's `[uncertainty]` (Latin hypercube,
 /// `c.seed`), `jobs` at a time; each plant's tracker noise and validation poses from its
 /// own stream, so a plant's result depends on (file, seed, index) only. Each plant also
-/// gets `[calibration.study]`. Returns the drawn keys' names and the plants in order.
+/// gets `[calibration.study]`. Returns the drawn keys' names and the finished plants in
+/// order. A cancellation stops every plant at its next control sample; the plants
+/// finished by then are returned, and `partial` says that some are missing.
 pub fn over_plants(
     s: &Scenario,
     model: &DeltaModel,
@@ -781,7 +857,8 @@ pub fn over_plants(
     n: usize,
     jobs: usize,
     bad: &(dyn Fn(String, String) -> Error + Sync),
-) -> Result<(Vec<String>, Vec<PlantCalibration>)> {
+    cancel: &CancelToken,
+) -> Result<PlantsOutcome> {
     use rayon::prelude::*;
     let dims = match &s.uncertainty {
         Some(u) if !u.is_empty() => super::uncertainty::dimensions(u).map_err(|(k, r)| bad(format!("uncertainty.{k}"), r))?,
@@ -795,16 +872,20 @@ pub fn over_plants(
     }
     let sampler = super::sampling::Sampler::new(super::sampling::Method::Lhs, c.seed, n, dims.len());
     let pool = rayon::ThreadPoolBuilder::new().num_threads(jobs.max(1)).build().map_err(|e| Error::Runtime(e.to_string()))?;
-    let plants = pool.install(|| {
+    let plants: Vec<Option<PlantCalibration>> = pool.install(|| {
         (0..n)
             .into_par_iter()
             .map(|i| {
+                if cancel.is_cancelled() {
+                    return None;
+                }
                 let values = super::uncertainty::draw(&dims, &sampler.unit(i, dims.len()));
                 let mut one = s.clone();
                 one.plant = super::uncertainty::apply(&s.plant, &dims, &values);
                 let mut ci = c.clone();
                 ci.seed = super::sampling::stream(c.seed, super::sampling::NOISE_SEED, i as u64, 0).next_u64();
-                match study_plant(&one, model, &ci, &experiments, bad) {
+                Some(match study_plant(&one, model, &ci, &experiments, bad, cancel) {
+                    Err(Error::Cancelled(_)) => return None,
                     Ok(r) => PlantCalibration { plant: i, values, ..r },
                     Err(e) => PlantCalibration {
                         plant: i,
@@ -817,9 +898,19 @@ pub fn over_plants(
                         by_tracker_noise: Vec::new(),
                         experiments: Vec::new(),
                     },
-                }
+                })
             })
             .collect()
     });
-    Ok((dims.iter().map(|d| d.name.clone()).collect(), plants))
+    let partial = plants.iter().any(Option::is_none);
+    Ok(PlantsOutcome { keys: dims.iter().map(|d| d.name.clone()).collect(), plants: plants.into_iter().flatten().collect(), partial })
+}
+
+/// What `over_plants` returns: the drawn keys' names, the finished plants in order, and
+/// whether an interrupt left some out.
+#[derive(Debug, Clone, Serialize)]
+pub struct PlantsOutcome {
+    pub keys: Vec<String>,
+    pub plants: Vec<PlantCalibration>,
+    pub partial: bool,
 }

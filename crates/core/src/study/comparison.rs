@@ -163,11 +163,19 @@ pub fn read_best(dir: &Path) -> Option<toml::Table> {
     Some(toml::Table::from_iter([("controller".to_string(), controller)]))
 }
 
-/// The shipped configuration of every built-in kind, then each kind `tune` left in
-/// `tuned_root/<kind>/best.toml` (labelled by `tuned_label`), on the paper's experiments.
+/// The tunes `tune` left beside each other, as (kind, folder): each built-in kind whose
+/// `root/<kind>/best.toml` exists (the default output of `tune`).
+pub fn tuned_in(root: &Path) -> Vec<(String, PathBuf)> {
+    let kinds = crate::control::Registry::builtin().kinds();
+    kinds.iter().map(|k| (k.to_string(), root.join(k))).filter(|(_, dir)| read_best(dir).is_some()).collect()
+}
+
+/// The shipped configuration of every built-in kind, then each tuned controller of
+/// `tuned` (name, folder holding its best.toml; labelled by `tuned_label`), on the
+/// paper's experiments.
 pub fn shipped_and_tuned(
     scenarios: &Path,
-    tuned_root: Option<&Path>,
+    tuned: &[(String, PathBuf)],
     robust: Option<(usize, u64)>,
     tuned_label: &dyn Fn(&str) -> String,
 ) -> Result<Vec<Row>> {
@@ -176,9 +184,9 @@ pub fn shipped_and_tuned(
     for kind in &kinds {
         rows.push(row(scenarios, &format!("{kind} (shipped)"), kind, None, robust)?);
     }
-    for kind in &kinds {
-        if let Some(best) = tuned_root.and_then(|d| read_best(&d.join(kind))) {
-            rows.push(row(scenarios, &tuned_label(kind), kind, Some(&best), robust)?);
+    for (name, dir) in tuned {
+        if let Some(best) = read_best(dir) {
+            rows.push(row(scenarios, &tuned_label(name), name, Some(&best), robust)?);
         }
     }
     Ok(rows)

@@ -48,18 +48,18 @@ impl Study {
             Some(u) if !u.is_empty() => uncertainty::dimensions(u).map_err(|(k, r)| bad(format!("uncertainty.{k}"), r))?,
             _ => return Err(bad("uncertainty".into(), "a study needs at least one key to draw (see README, \"Studies\")".into())),
         };
-        // the whole drawn range must be a plant the model accepts: both corners of the box
+        // the whole drawn range must be a plant the model accepts: both corners of the
+        // box (an unclipped tail far out on it, where the key takes any value)
         for corner in [0, 1] {
             let values: Vec<f64> = dimensions
                 .iter()
-                .map(|d| if corner == 0 { d.distribution.range().0 } else { d.distribution.range().1 })
-                .filter(|v| v.is_finite())
+                .map(|d| uncertainty::support_probe(if corner == 0 { d.distribution.range().0 } else { d.distribution.range().1 }))
                 .collect();
-            if values.len() == dimensions.len() {
-                let plant = uncertainty::apply(&scenario.plant, &dimensions, &values);
-                TruePlant::check(&model, &plant)
-                    .map_err(|(k, r)| bad(format!("uncertainty.{k}"), format!("the drawn range reaches an impossible plant: {r}")))?;
-            }
+            let plant = uncertainty::apply(&scenario.plant, &dimensions, &values);
+            plant
+                .validate()
+                .and_then(|()| TruePlant::check(&model, &plant))
+                .map_err(|(k, r)| bad(format!("uncertainty.{k}"), format!("the drawn range reaches an impossible plant: {r}")))?;
         }
         let columns: Vec<String> = goals::flatten(&MetricsRecorder::new(&scenario).finish()).into_keys().collect();
         let checks = match &scenario.goals {

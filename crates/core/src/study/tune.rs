@@ -33,6 +33,21 @@ pub struct Evaluation {
     pub cost: f64,
 }
 
+/// One CMA-ES generation's size for `dim` parameters (Hansen's default 4 + ⌊3 ln n⌋,
+/// made even so that two cores stay equally busy), or an error naming the smallest
+/// budget when `budget` cannot pay for one generation.
+pub fn check_budget(budget: usize, dim: usize) -> Result<usize> {
+    let lambda = (4 + (3.0 * (dim as f64).ln()).floor() as usize).max(4);
+    let lambda = lambda + lambda % 2;
+    match budget < lambda {
+        true => Err(Error::Input(format!(
+            "a budget of {budget} evaluations is below one CMA-ES generation ({lambda} candidates for {dim} parameters): \
+             the smallest budget is {lambda}"
+        ))),
+        false => Ok(lambda),
+    }
+}
+
 /// Minimizes `f` over the unit cube with CMA-ES from `start`, using at most `budget`
 /// evaluations in whole generations, on `jobs` threads. Points outside the cube are
 /// evaluated at their clamp and pay a quadratic penalty, which keeps the search inside.
@@ -55,9 +70,7 @@ pub fn optimize(
         log.lock().expect("no evaluation panics while holding the log").push((u, c));
         c
     };
-    let dim = start.len();
-    let lambda = (4 + (3.0 * (dim as f64).ln()).floor() as usize).max(4);
-    let lambda = lambda + lambda % 2; // an even generation keeps two cores equally busy
+    let lambda = check_budget(budget, start.len())?;
     let mut state = cmaes::CMAESOptions::new(start.to_vec(), 0.25)
         .population_size(lambda)
         .seed(seed)
@@ -300,6 +313,13 @@ mod tests {
         }
         // and the same seed on one thread records the same evaluations
         assert_eq!(optimize(&[0.9, 0.1, 0.5], 400, 3, 1, &CancelToken::default(), &bowl, |_| ()).unwrap(), h);
+    }
+
+    #[test]
+    fn a_budget_below_one_generation_is_an_error_not_an_empty_history() {
+        let e = optimize(&[0.5, 0.5, 0.5], 7, 1, 1, &CancelToken::default(), &|_| 0.0, |_| ()).unwrap_err();
+        assert!(e.to_string().contains("the smallest budget is 8"), "{e}");
+        assert_eq!(optimize(&[0.5, 0.5, 0.5], 8, 1, 1, &CancelToken::default(), &|_| 0.0, |_| ()).unwrap().len(), 8);
     }
 
     #[test]

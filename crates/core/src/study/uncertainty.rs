@@ -74,13 +74,20 @@ pub fn dimensions(section: &UncertaintySection) -> Result<Vec<Dimension>, (Strin
         if spec.per_arm && kind != ValueKind::PerArm {
             return Err(bad("does not take one value per arm; `per_arm = true` does not apply".into()));
         }
-        // the whole range must be a value the plant accepts (a scale ≤ 0, a negative mass)
+        // the whole support must be values the plant accepts (a scale ≤ 0, a negative
+        // mass): an unclipped normal reaches every value, so its tails are probed far out
         let (lo, hi) = distribution.range();
-        for v in [lo, hi].into_iter().filter(|v| v.is_finite()) {
+        for v in [lo, hi] {
             let mut probe = PlantSection::default();
             let component = (kind == ValueKind::Vector).then_some(0);
-            set(&mut probe, key, kind, component, v).map_err(bad)?;
-            probe.validate().map_err(|(_, r)| bad(format!("the range reaches {v}: {r}")))?;
+            set(&mut probe, key, kind, component, support_probe(v)).map_err(bad)?;
+            probe.validate().map_err(|(_, r)| match v.is_finite() {
+                true => bad(format!("the range reaches {v}: {r}")),
+                false => bad(format!(
+                    "an unclipped normal reaches every value, and this key refuses some ({r}); \
+                     bound it with `clip = [lo, hi]` inside the key's range"
+                )),
+            })?;
         }
         let arms: Vec<Option<usize>> = if spec.per_arm || kind == ValueKind::Vector { (0..3).map(Some).collect() } else { vec![None] };
         for arm in arms {
@@ -93,6 +100,17 @@ pub fn dimensions(section: &UncertaintySection) -> Result<Vec<Dimension>, (Strin
         }
     }
     Ok(out)
+}
+
+/// A value to probe the support's end `v` with: itself, or for an infinite tail a
+/// value far out on it (±1e9: finite, so that it passes through the same checks, and
+/// beyond every bounded key's range).
+pub(crate) fn support_probe(v: f64) -> f64 {
+    if v.is_finite() {
+        v
+    } else {
+        v.signum() * 1e9
+    }
 }
 
 /// Writes one drawn value into a plant table (through its TOML form, so the same
@@ -180,5 +198,16 @@ mod tests {
         assert!(err("rod_mass_scale = { uniform = [0.0, 1.2] }").1.contains("scale > 0"));
         assert!(err("rod_mass_scale = { uniform = [0.9, 1.1], per_arm = true }").1.contains("per_arm"));
         assert!(err("rod_mass_scale = { }").1.contains("exactly one"));
+        // an unclipped normal draws scales ≤ 0 somewhere on its support
+        for key in ["gear_stiffness_scale", "backlash_scale", "torque_constant_scale"] {
+            let (k, r) = err(&format!("{key} = {{ normal = {{ mean = 1.0, sd = 1.0 }} }}"));
+            assert_eq!(k, key);
+            assert!(r.contains("unclipped normal") && r.contains("clip = [lo, hi]"), "{r}");
+        }
+        let (_, r) = err("upper_arm_length_error_mm = { normal = { mean = 0.0, sd = 0.1 } }");
+        assert!(r.contains("within ±20"), "{r}");
+        // clipped inside the range, or on a key that takes any value, it is accepted
+        dimensions(&section("gear_stiffness_scale = { normal = { mean = 1.0, sd = 1.0, clip = [0.1, 3.0] } }")).unwrap();
+        dimensions(&section("encoder_offset_counts = { normal = { mean = 0.0, sd = 50.0 } }")).unwrap();
     }
 }

@@ -27,8 +27,11 @@ pub enum Preset {
 #[serde(deny_unknown_fields)]
 pub struct SetConfig {
     pub name: String,
+    #[serde(default, deserialize_with = "crate::fixed_array::exact_option")]
     pub triangle: Option<[f64; 3]>,
+    #[serde(default, deserialize_with = "crate::fixed_array::exact_option")]
     pub trapezoid: Option<[f64; 4]>,
+    #[serde(default, deserialize_with = "crate::fixed_array::exact_option")]
     pub gaussian: Option<[f64; 2]>,
     /// Singleton position, for weighted-average defuzzification (outputs only).
     pub value: Option<f64>,
@@ -37,6 +40,7 @@ pub struct SetConfig {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct VariableConfig {
+    #[serde(deserialize_with = "crate::fixed_array::exact")]
     pub universe: [f64; 2],
     pub sets: Vec<SetConfig>,
 }
@@ -52,6 +56,7 @@ pub struct RuleConfig {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, Default)]
 #[serde(deny_unknown_fields)]
 pub struct OutputConfig {
+    #[serde(default, deserialize_with = "crate::fixed_array::exact_option")]
     pub universe: Option<[f64; 2]>,
     pub sets: Option<Vec<SetConfig>>,
     /// Rows by e's sets, columns by ec's sets, cells name the output set.
