@@ -8,7 +8,10 @@ use std::path::{Path, PathBuf};
 
 /// The core's rooms from the bottom up: each may import only those before it. The
 /// reference (signals) sits below the controllers, which read it, as in the loop's chain.
-const ROOMS: [&str; 11] = ["error", "robot", "kinematics", "model", "plant", "signals", "control", "config", "sim", "study", "fmi"];
+/// Reading an input file and reading a fixed-length array sit at the bottom with the
+/// error: the URDF loader and every config type use them.
+const ROOMS: [&str; 13] =
+    ["error", "input_file", "fixed_array", "robot", "kinematics", "model", "plant", "signals", "control", "config", "sim", "study", "fmi"];
 
 fn sources(dir: &Path, out: &mut Vec<PathBuf>) {
     for entry in std::fs::read_dir(dir).unwrap() {
@@ -37,6 +40,7 @@ fn rooms_named(code: &str) -> Vec<&'static str> {
         let room = match name.as_str() {
             "Error" | "Result" => "error",
             "DeltaModel" | "DEFAULT_MODEL" => "model",
+            "read_bytes" | "read_text" | "MAX_INPUT_BYTES" => "input_file",
             other => match ROOMS.iter().find(|r| **r == other) {
                 Some(r) => r,
                 None => continue,
