@@ -161,6 +161,10 @@ const CASES: &[(&str, &[&str])] = &[
             "no effect with drivetrain = \"ideal\"",
         ],
     ),
+    (
+        "arm_encoder_missing.toml",
+        &["arm_encoder_missing.toml", "line 48, column 20", "key `sensors.encoder_location`", "needs an <arm_encoder>"],
+    ),
     // inputs that are not regular files are refused at once, not read without end
     ("model_calibration_device.toml", &["/dev/zero", "not a regular file"]),
     ("model_device.toml", &["/dev/urandom", "not a regular file"]),
