@@ -141,3 +141,25 @@ fn the_jet_lifts_the_platform_by_the_play_unseen_by_the_motor_encoder_and_the_ar
         assert!((q1.z - q0.z).abs() < 0.05 * expected.z, "controller {c}: arm encoder leaves {:.3} mm", (q1.z - q0.z) * 1e3);
     }
 }
+
+/// The saturated paper step slams the motor sides across the play: the gear passes
+/// more than twice the GP 42 C's intermittent rating to the arms in the impacts, while
+/// the motor's own torque stays capped at it. The sine never comes near.
+#[test]
+fn the_saturated_step_drives_the_gear_past_its_intermittent_rating() {
+    let step = common::run_file("scenarios/paper_step.toml");
+    for r in &step.results {
+        let worst = r.metrics.joints.iter().map(|j| j.gear_peak_over_intermittent.unwrap()).fold(0.0, f64::max);
+        let peak = r.metrics.joints.iter().map(|j| j.peak_gear_torque_nm).fold(0.0, f64::max);
+        let motor = r.metrics.joints.iter().map(|j| j.peak_torque_nm).fold(0.0, f64::max);
+        eprintln!("{}: peak gear torque {peak:.1} N m = {worst:.2} × intermittent; motor's torque {motor:.1} N m", r.controller);
+        assert!(worst > 1.5, "{}: {worst}", r.controller);
+        assert!((motor - 22.5).abs() < 1e-9, "the motor's torque is capped at the rating: {motor}");
+        let rms = r.metrics.joints.iter().map(|j| j.gear_rms_over_continuous.unwrap()).fold(0.0, f64::max);
+        assert!(rms > 0.0 && rms < 1.0, "the RMS load stays within the continuous rating: {rms}");
+    }
+    let sine = common::run_file("scenarios/paper_sine.toml");
+    for r in &sine.results {
+        assert!(r.metrics.joints.iter().all(|j| j.gear_peak_over_intermittent.unwrap() < 0.5), "{}", r.controller);
+    }
+}

@@ -58,6 +58,19 @@ fn cell(v: Option<f64>, digits: usize) -> String {
     v.map_or("–".into(), |x| format!("{x:.digits$}"))
 }
 
+/// The worst joint's gear load against its gearhead's ratings: peak (× intermittent),
+/// RMS (× continuous).
+fn gear_load(m: &RunMetrics) -> String {
+    let worst = |pick: fn(&delta_twin_core::sim::metrics::JointMetrics) -> f64| m.joints.iter().map(pick).fold(0.0, f64::max);
+    format!(
+        "{:.1} | {:.2} | {:.2} | {:.2}",
+        worst(|j| j.peak_gear_torque_nm),
+        worst(|j| j.gear_peak_over_intermittent.unwrap_or(f64::NAN)),
+        worst(|j| j.rms_gear_torque_nm),
+        worst(|j| j.gear_rms_over_continuous.unwrap_or(f64::NAN))
+    )
+}
+
 fn chatter(m: &RunMetrics) -> f64 {
     m.joints.iter().map(|j| j.voltage_step_rms_v).fold(0.0, f64::max)
 }
@@ -126,6 +139,14 @@ chatter is the largest RMS change of a joint's voltage command from one control 
     s += &table(&sine, "RMS error (mm) | max error (mm) | chatter (V)", |m| {
         format!("{} | {} | {:.4}", cell(worst(m, |a| a.physics_rms_error_mm), 4), cell(worst(m, |a| a.max_error_mm), 4), chatter(m))
     });
+
+    s += "\n### The gear's load\n\nThe torque the GP 42 C passes to the arm, worst joint, against the catalogue's ratings in the URDF \
+(15 N m continuous, 22.5 N m intermittent): above 1 the gearhead is driven past its rating (docs/drivetrain.md).\n\n";
+    for (name, runs) in [("step", &step), ("load torque", &dist), ("sine", &sine)] {
+        let _ = writeln!(s, "**{name}**\n");
+        s += &table(runs, "peak gear torque (N m) | × intermittent | RMS gear torque (N m) | × continuous", gear_load);
+        s += "\n";
+    }
 
     // the jet: the play crossed where the load reverses, seen or not
     let options = RunOptions { keep_frames: true, ..RunOptions::default() };

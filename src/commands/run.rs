@@ -260,10 +260,12 @@ pub fn print_table(r: &ScenarioReport) {
         }
     }
     type JointGetter = fn(&JointMetrics) -> f64;
-    let joints: [(&str, JointGetter); 3] = [
+    let joints: [(&str, JointGetter); 5] = [
         ("peak_current_a", |j| j.peak_current_a),
         ("peak_torque_nm", |j| j.peak_torque_nm),
         ("saturation_time_s", |j| j.saturation_time_s),
+        ("peak_gear_torque_nm", |j| j.peak_gear_torque_nm),
+        ("gear_peak_over_intermittent", |j| j.gear_peak_over_intermittent.unwrap_or(f64::NAN)),
     ];
     for (label, get) in joints {
         print!("{:<28}", format!("joints.max_{label}"));

@@ -86,6 +86,9 @@ pub struct CostSpec {
     /// next, per joint: the price of gains that turn encoder steps into current steps
     /// the gear has to carry.
     pub chatter_weight: f64,
+    /// Per N m of peak gear torque beyond the gearhead's intermittent rating, per joint:
+    /// the price of slamming the play, which wears or breaks a real gearhead.
+    pub gear_overload_weight: f64,
     /// What a run that did not finish (watchdog, lamp contact) costs, instead of its figures.
     pub failure_penalty: f64,
 }
@@ -101,6 +104,7 @@ impl Default for CostSpec {
             recovery_limit_s: 0.0,
             recovery_weight: 100.0,
             chatter_weight: 0.0,
+            gear_overload_weight: 0.0,
             failure_penalty: 1.0e6,
         }
     }

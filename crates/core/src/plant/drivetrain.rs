@@ -16,8 +16,10 @@
 //! The motor side is integrated here, in step with the mechanism: each physics step
 //! takes the arm's angle and rate at its start, holds the coupling torque over the step
 //! on the arm (as every mechanism input is held), and advances the motor side by the
-//! semi-implicit (symplectic) Euler step, whose frequency error at the default 1 ms and
-//! the gear's ≈ 180 rad/s is 0.1 %. The same block serves rapier and the analytic
+//! semi-implicit (symplectic) Euler step: at the default 1 ms and the locked gear's
+//! 178 rad/s, `validate`'s ring-down measures 28.52 Hz against √(k/J)/2π = 28.35 Hz, a
+//! 0.6 % frequency error (the undamped step's own is (ωh)²/24 = 0.13 %; the damper,
+//! taken at the step's start, adds the rest). The same block serves rapier and the analytic
 //! engine. Real bodies and a limited joint in rapier were the alternative; they would
 //! put the stiff contact into the projected Gauss–Seidel solve, whose sag at 4 × 8
 //! iterations is the twin's accuracy limit already (docs/physics.md), and would have

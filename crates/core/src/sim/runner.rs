@@ -160,7 +160,7 @@ impl<'a> Runner<'a> {
             reason: r,
         })?;
         check_plant(self.model, self.scenario)?;
-        let mut metrics = MetricsRecorder::new(self.scenario);
+        let mut metrics = MetricsRecorder::new(self.scenario).rated(self.model);
         let outcome = {
             let mut all: Vec<&mut dyn Observer> = vec![&mut metrics];
             all.extend(observers.into_iter().map(|o| o as &mut dyn Observer));

@@ -26,6 +26,7 @@ pub fn run_cost(spec: &CostSpec, model: &DeltaModel, s: &Scenario, metrics: Opti
         let rating = a.motor.nominal_current_a.min(a.drive.continuous_current_a);
         cost += spec.current_weight * (j.peak_current_a - rating).max(0.0);
         cost += spec.chatter_weight * j.voltage_step_rms_v;
+        cost += spec.gear_overload_weight * (j.peak_gear_torque_nm - a.gearhead.intermittent_torque_nm).max(0.0);
     }
     if cost.is_finite() {
         cost
@@ -52,6 +53,25 @@ pub fn robust(costs: &[f64], measure: crate::config::RobustMeasure) -> f64 {
 mod tests {
     use super::*;
     use crate::config::RobustMeasure;
+
+    #[test]
+    fn the_gear_overload_is_priced_beyond_the_intermittent_rating_only() {
+        let model =
+            DeltaModel::load(&crate::model::DeltaModel::default_path_near(std::path::Path::new(env!("CARGO_MANIFEST_DIR")))).unwrap();
+        let s = Scenario::parse(
+            "duration_s = 1.0\n[controller.pid]\nkp = 1.0\nki = 0.0\nkd = 0.0\n[controller.fuzzy]\nke = 1.0\nkec = 0.0\n[trajectory]\nkind = \"step\"\ntarget_mm = [0, 0, -10]\n",
+            std::path::Path::new("synthetic.toml"),
+        )
+        .unwrap();
+        let mut m = crate::sim::metrics::MetricsRecorder::new(&s).rated(&model).finish();
+        let spec =
+            CostSpec { itae_weight: 0.0, overshoot_weight: 0.0, recovery_weight: 0.0, gear_overload_weight: 2.0, ..CostSpec::default() };
+        for (j, peak) in m.joints.iter_mut().zip([10.0, 22.5, 30.0]) {
+            j.peak_gear_torque_nm = peak;
+        }
+        // only joint 3 is past the 22.5 N m rating, by 7.5 N m
+        assert!((run_cost(&spec, &model, &s, Some(&m)) - 15.0).abs() < 1e-9);
+    }
 
     #[test]
     fn cvar_is_the_mean_of_the_worst_tenth() {

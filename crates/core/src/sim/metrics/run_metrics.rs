@@ -42,6 +42,16 @@ pub struct JointMetrics {
     /// next (V): the chatter a noise-amplifying controller puts into the gear.
     pub voltage_step_rms_v: f64,
     pub voltage_step_max_v: f64,
+    /// The torque the gearhead passes to the arm (N m): its largest magnitude and its
+    /// RMS over the run. Through the play these are the impacts the teeth carry, which
+    /// the motor's own torque (capped at the gearhead's rating) does not show.
+    pub peak_gear_torque_nm: f64,
+    pub rms_gear_torque_nm: f64,
+    /// Those against the gearhead's catalogue ratings in the URDF: the peak over the
+    /// intermittent torque, the RMS over the continuous one (above 1: overloaded). Null
+    /// when the run's model is not known (metrics of recorded frames).
+    pub gear_peak_over_intermittent: Option<f64>,
+    pub gear_rms_over_continuous: Option<f64>,
 }
 
 #[derive(Debug, Clone, Serialize)]
@@ -135,6 +145,9 @@ struct JointAccumulator {
     command_steps: usize,
     command_step_sq: f64,
     command_step_max: f64,
+    peak_gear_nm: f64,
+    gear_sq: f64,
+    samples: usize,
 }
 
 /// The run's metrics, computed frame by frame as the run goes (an `Observer`), so
@@ -148,9 +161,19 @@ pub struct MetricsRecorder {
     first_times: Vec<f64>,
     max_closure_m: Option<f64>,
     min_clearance_m: Option<f64>,
+    /// Each gearhead's (continuous, intermittent) torque rating, from the model.
+    gear_ratings: Option<[(f64, f64); 3]>,
 }
 
 impl MetricsRecorder {
+    /// The gear-load figures judged against `model`'s gearhead ratings.
+    pub fn rated(mut self, model: &DeltaModel) -> Self {
+        let a = &model.mechanism.actuators;
+        self.gear_ratings =
+            (a.len() == 3).then(|| [0, 1, 2].map(|i| (a[i].gearhead.continuous_torque_nm, a[i].gearhead.intermittent_torque_nm)));
+        self
+    }
+
     pub fn new(s: &Scenario) -> Self {
         let onset = disturbance::first_onset(&s.disturbances);
         let step = s.trajectory.step_target();
@@ -184,6 +207,9 @@ impl MetricsRecorder {
                 command_steps: 0,
                 command_step_sq: 0.0,
                 command_step_max: 0.0,
+                peak_gear_nm: 0.0,
+                gear_sq: 0.0,
+                samples: 0,
             })
             .collect();
         MetricsRecorder {
@@ -194,6 +220,7 @@ impl MetricsRecorder {
             first_times: Vec::with_capacity(2),
             max_closure_m: None,
             min_clearance_m: None,
+            gear_ratings: None,
         }
     }
 
@@ -212,6 +239,9 @@ impl MetricsRecorder {
             j.peak_current_a = j.peak_current_a.max(f.current[i].abs());
             j.peak_torque_nm = j.peak_torque_nm.max(f.joint_torque[i].abs());
             j.saturated_samples += usize::from(f.saturated[i]);
+            j.peak_gear_nm = j.peak_gear_nm.max(f.gear_torque[i].abs());
+            j.gear_sq += f.gear_torque[i] * f.gear_torque[i];
+            j.samples += 1;
             let v = f.voltage_command[i];
             if let Some(last) = j.last_command.replace(v) {
                 let dv = (v - last).abs();
@@ -234,8 +264,11 @@ impl MetricsRecorder {
         let joints = self
             .joints
             .iter()
-            .map(|j| {
+            .enumerate()
+            .map(|(i, j)| {
                 let (rms, max) = j.error.finish().map_or((None, None), |(r, m)| (Some(r), Some(m)));
+                let rms_gear = (j.gear_sq / j.samples.max(1) as f64).sqrt();
+                let rating = self.gear_ratings.map(|r| r[i]);
                 JointMetrics {
                     rms_error_deg: rms,
                     max_error_deg: max,
@@ -244,6 +277,10 @@ impl MetricsRecorder {
                     saturation_time_s: j.saturated_samples as f64 * dt,
                     voltage_step_rms_v: (j.command_step_sq / j.command_steps.max(1) as f64).sqrt(),
                     voltage_step_max_v: j.command_step_max,
+                    peak_gear_torque_nm: j.peak_gear_nm,
+                    rms_gear_torque_nm: rms_gear,
+                    gear_peak_over_intermittent: rating.map(|(_, intermittent)| j.peak_gear_nm / intermittent),
+                    gear_rms_over_continuous: rating.map(|(continuous, _)| rms_gear / continuous),
                 }
             })
             .collect();
