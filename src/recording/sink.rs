@@ -123,7 +123,7 @@ const GROUPS: [SignalGroup; 10] = [
     SignalGroup { title: "motor voltage (V)", leaf: "voltage", names: |_| per_motor("motor "), values: |f, v| v.extend(f.voltage) },
     SignalGroup { title: "motor current (A)", leaf: "current", names: |_| per_motor("motor "), values: |f, v| v.extend(f.current) },
     SignalGroup {
-        title: "torque at the gear's output (N m): the motor's, and the gear's on the arm",
+        title: "motor and gear torque (N m)",
         leaf: "torque",
         names: |_| [per_motor("motor "), per_motor("gear ")].concat(),
         values: |f, v| v.extend(f.joint_torque.iter().chain(&f.gear_torque)),

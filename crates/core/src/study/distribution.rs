@@ -87,4 +87,19 @@ mod tests {
             assert!((0.95 - 1e-12..=1.05 + 1e-12).contains(&v), "{u} → {v}");
         }
     }
+
+    /// A geometric key's normal clipped at the key's own range (±20 mm, ±5°) draws what
+    /// the unclipped normal drew, to the bit: 75σ and more out, the tails hold no
+    /// probability a double can represent (so scenarios/calibration.toml's plants stay).
+    #[test]
+    fn a_clip_far_out_on_the_tails_changes_no_draw() {
+        for (sd, limit) in [(0.1, 20.0), (0.167, 20.0), (0.267, 20.0), (0.0556, 5.0)] {
+            let open = Distribution::Normal { mean: 0.0, sd, clip: None };
+            let clipped = Distribution::Normal { mean: 0.0, sd, clip: Some([-limit, limit]) };
+            for k in 1..1000 {
+                let u = k as f64 / 1000.0;
+                assert_eq!(open.quantile(u).to_bits(), clipped.quantile(u).to_bits(), "sd {sd}, u {u}");
+            }
+        }
+    }
 }
