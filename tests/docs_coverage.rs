@@ -102,6 +102,7 @@ fn the_guide_documents_every_key_the_loader_accepts() {
             }
         }
     }
+    eprintln!("{count} keys in {} tables, each found in docs/guide.md", TABLES.len());
     assert!(count > 120, "only {count} keys found: the probe lost tables");
     assert!(missing.is_empty(), "docs/guide.md lacks {} keys: {missing:?}", missing.len());
 }
