@@ -167,11 +167,24 @@ fn the_joint_warm_start_changes_no_result() {
         let mut s = Scenario::load(&path).unwrap();
         s.physics.warmstart = warmstart;
         let (report, frames) = common::run_with_frames(s);
-        // the figures on the encoders (the physics ones differ by round-off, checked below)
-        (serde_json::to_string(&report.results.iter().map(|c| (&c.metrics.axes, &c.metrics.joints)).collect::<Vec<_>>()).unwrap(), frames)
+        // the figures on the encoders (the physics ones differ by round-off, checked
+        // below: the platform's position, and the gear's torque, which reads the arm)
+        let mut joints: Vec<_> = report.results.iter().flat_map(|c| c.metrics.joints.clone()).collect();
+        let gear: Vec<[f64; 2]> = joints.iter().map(|j| [j.peak_gear_torque_nm, j.rms_gear_torque_nm]).collect();
+        for j in &mut joints {
+            (j.peak_gear_torque_nm, j.rms_gear_torque_nm, j.gear_peak_over_intermittent, j.gear_rms_over_continuous) =
+                (0.0, 0.0, None, None);
+        }
+        let axes: Vec<_> = report.results.iter().map(|c| &c.metrics.axes).collect();
+        ((serde_json::to_string(&(axes, joints)).unwrap(), gear), frames)
     };
     let (on, off) = (run(true), run(false));
-    assert_eq!(on.0, off.0);
+    assert_eq!(on.0 .0, off.0 .0);
+    for (a, b) in on.0 .1.iter().zip(&off.0 .1) {
+        for k in 0..2 {
+            assert!((a[k] - b[k]).abs() <= 1e-9 * b[k].abs(), "the gear's load by round-off only: {a:?} vs {b:?}");
+        }
+    }
     let mut gap: f64 = 0.0;
     for (a, b) in on.1.iter().zip(&off.1) {
         assert!(a.iter().zip(b).all(|(x, y)| x.theta == y.theta), "the encoders read the same");
