@@ -231,7 +231,7 @@ fn fmt(v: Option<f64>) -> String {
 pub fn print_table(r: &ScenarioReport) {
     println!("scenario {} ({}), {} s simulated per controller", r.scenario, r.file, r.duration_s);
     let names: Vec<&str> = r.results.iter().map(|c| c.controller.as_str()).collect();
-    print!("{:<28}", "metric (work frame)");
+    print!("{:<40}", "metric (work frame)");
     names.iter().for_each(|n| print!("{n:>14}"));
     println!();
     type Getter = fn(&AxisMetrics) -> Option<f64>;
@@ -254,7 +254,7 @@ pub fn print_table(r: &ScenarioReport) {
             if vals.iter().all(|v| v.is_none()) {
                 continue;
             }
-            print!("{:<28}", format!("{axis}.{label}"));
+            print!("{:<40}", format!("{axis}.{label}"));
             vals.iter().for_each(|v| print!("{:>14}", fmt(*v)));
             println!();
         }
@@ -268,15 +268,15 @@ pub fn print_table(r: &ScenarioReport) {
         ("gear_peak_over_intermittent", |j| j.gear_peak_over_intermittent.unwrap_or(f64::NAN)),
     ];
     for (label, get) in joints {
-        print!("{:<28}", format!("joints.max_{label}"));
+        print!("{:<40}", format!("joints.max_{label}"));
         r.results.iter().for_each(|c| print!("{:>14}", fmt(Some(c.metrics.joints.iter().map(get).fold(0.0, f64::max)))));
         println!();
     }
-    print!("{:<28}", "max_closure_error_mm");
+    print!("{:<40}", "max_closure_error_mm");
     r.results.iter().for_each(|c| print!("{:>14}", fmt(c.metrics.max_closure_error_mm)));
     println!();
     if r.results.iter().any(|c| c.metrics.min_clearance_mm.is_some()) {
-        print!("{:<28}", "min_clearance_mm");
+        print!("{:<40}", "min_clearance_mm");
         r.results.iter().for_each(|c| print!("{:>14}", fmt(c.metrics.min_clearance_mm)));
         println!();
     }
