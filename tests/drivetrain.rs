@@ -7,7 +7,7 @@ mod common;
 use common::{root, run_with_frames};
 use delta_twin_core::config::Scenario;
 use delta_twin_core::plant::{
-    Drive, EncoderLocation, PhysicsConfig, PlantInputs, PlantSection, PlantSession, PlantSettings, SensorSettings,
+    Drive, EncoderLocation, GearCoupling, PhysicsConfig, PlantInputs, PlantSection, PlantSession, PlantSettings, SensorSettings,
 };
 use delta_twin_core::sim::Frame;
 use delta_twin_core::study::drivetrain_validation::{hysteresis, pluck};
@@ -44,11 +44,18 @@ fn plucking_the_locked_gear_rings_at_its_stiffness_and_decays_at_its_damping() {
     let a = &m.mechanism.actuators[0];
     let gear = a.gearhead.compliance.unwrap();
     let j = a.reflected_inertia_kg_m2();
-    let (hz, zeta) = pluck(gear, j, PhysicsConfig::default().dt_s);
+    let (hz, zeta) = pluck(gear, j, PhysicsConfig::default().dt_s, GearCoupling::Held);
     let model_hz = (gear.stiffness_nm_per_rad / j).sqrt() / std::f64::consts::TAU;
     let model_zeta = gear.damping_nm_s_per_rad / (2.0 * (gear.stiffness_nm_per_rad * j).sqrt());
     assert!((hz / model_hz - 1.0).abs() < 0.02, "{hz} Hz vs sqrt(k/J) = {model_hz} Hz");
     assert!((zeta / model_zeta - 1.0).abs() < 0.02, "damping ratio {zeta} vs {model_zeta}");
+    // held over the 1 ms step the ring-down is 0.6 % fast; the multirate coupling's
+    // sub-steps take it to √(k/J) within 0.2 %
+    assert!(hz / model_hz - 1.0 > 0.004, "held: {hz} Hz vs {model_hz} Hz");
+    let (multirate, zeta) = pluck(gear, j, PhysicsConfig::default().dt_s, GearCoupling::Multirate);
+    eprintln!("locked ring-down at 1 ms: held {hz:.4} Hz, multirate {multirate:.4} Hz, sqrt(k/J)/2pi {model_hz:.4} Hz");
+    assert!((multirate / model_hz - 1.0).abs() < 0.002, "multirate: {multirate} Hz vs {model_hz} Hz");
+    assert!((zeta / model_zeta - 1.0).abs() < 0.01, "multirate damping ratio {zeta} vs {model_zeta}");
 }
 
 /// At rest at home, the motor sides held where they are by stiff servos on their own
@@ -161,5 +168,38 @@ fn the_saturated_step_drives_the_gear_past_its_intermittent_rating() {
     let sine = common::run_file("scenarios/paper_sine.toml");
     for r in &sine.results {
         assert!(r.metrics.joints.iter().all(|j| j.gear_peak_over_intermittent.unwrap() < 0.5), "{}", r.controller);
+    }
+}
+
+/// The paper step's x and y overshoot (mm, physics platform) of each controller, with
+/// the gear coupled as `coupling` at `dt_s` and `substeps` on `engine`.
+fn step_overshoot(coupling: GearCoupling, dt_s: f64, substeps: usize, engine: delta_twin_core::plant::Engine) -> Vec<[f64; 2]> {
+    let mut s = Scenario::load(&root().join("scenarios/paper_step.toml")).unwrap();
+    (s.physics.gear_coupling, s.physics.dt_s, s.physics.substeps, s.physics.engine) = (coupling, dt_s, substeps, engine);
+    let r = common::run(s);
+    r.results.iter().map(|c| ["x", "y"].map(|a| c.metrics.physics_axes[a].overshoot_mm.unwrap())).collect()
+}
+
+/// Where the saturated step slams the play, the held coupling is far from the converged
+/// answer at the default step; the multirate coupling converges: on the analytic engine
+/// at the default step itself, on rapier once its substeps are fine enough (16 at 1 ms;
+/// at the default 4 rapier's own substep size leaves 5 % in x).
+#[test]
+fn the_multirate_coupling_converges_where_the_play_is_crossed_fast() {
+    use delta_twin_core::plant::Engine;
+    let rel = |a: f64, b: f64| (a / b - 1.0).abs();
+    let fine = step_overshoot(GearCoupling::Multirate, 5e-5, 4, Engine::Analytic);
+    let (held, multirate) =
+        (step_overshoot(GearCoupling::Held, 1e-3, 4, Engine::Analytic), step_overshoot(GearCoupling::Multirate, 1e-3, 4, Engine::Analytic));
+    for ((h, m), f) in held.iter().zip(&multirate).zip(&fine) {
+        eprintln!("analytic engine, x/y overshoot: held {h:?}, multirate {m:?}, 0.05 ms {f:?}");
+        assert!(rel(h[0], f[0]) > 0.1 && rel(h[1], f[1]) > 0.2, "the held coupling is off: {h:?} vs {f:?}");
+        assert!(rel(m[0], f[0]) < 0.01 && rel(m[1], f[1]) < 0.03, "the multirate coupling converges: {m:?} vs {f:?}");
+    }
+    let fine = step_overshoot(GearCoupling::Multirate, 5e-5, 4, Engine::Rapier);
+    let sixteen = step_overshoot(GearCoupling::Multirate, 1e-3, 16, Engine::Rapier);
+    for (m, f) in sixteen.iter().zip(&fine) {
+        eprintln!("rapier, 1 ms x 16 substeps, multirate {m:?}, 0.05 ms {f:?}");
+        assert!(rel(m[0], f[0]) < 0.02 && rel(m[1], f[1]) < 0.02, "{m:?} vs {f:?}");
     }
 }

@@ -13,19 +13,123 @@
 //! mechanical systems with backlash—a survey", Automatica 38(10), 2002: the contact can
 //! push but never pull, so it gains no energy and does not stick at the play's ends.
 //!
-//! The motor side is integrated here, in step with the mechanism: each physics step
-//! takes the arm's angle and rate at its start, holds the coupling torque over the step
-//! on the arm (as every mechanism input is held), and advances the motor side by the
-//! semi-implicit (symplectic) Euler step: at the default 1 ms and the locked gear's
-//! 178 rad/s, `validate`'s ring-down measures 28.52 Hz against √(k/J)/2π = 28.35 Hz, a
-//! 0.6 % frequency error (the undamped step's own is (ωh)²/24 = 0.13 %; the damper,
-//! taken at the step's start, adds the rest). The same block serves rapier and the analytic
-//! engine. Real bodies and a limited joint in rapier were the alternative; they would
-//! put the stiff contact into the projected Gauss–Seidel solve, whose sag at 4 × 8
-//! iterations is the twin's accuracy limit already (docs/physics.md), and would have
-//! no counterpart in the analytic engine.
+//! The motor sides are integrated here, in step with the mechanism ([`transmit`]), in
+//! one of two couplings (`[physics] gear_coupling`, [`GearCoupling`]):
+//!
+//! - **held** (the default): each physics step takes the arm's angle and rate at its
+//!   start, holds the coupling torque over the step on the arm (as every mechanism input
+//!   is held), and advances the motor side and its motor by one semi-implicit
+//!   (symplectic) Euler step. At the default 1 ms and the locked gear's 178 rad/s,
+//!   `validate`'s ring-down measures 28.52 Hz against √(k/J)/2π = 28.35 Hz (0.6 %; the
+//!   undamped step's own error is (ωh)²/24 = 0.13 %, the damper taken at the step's
+//!   start adds the rest). Where a saturated move crosses the play fast it is not
+//!   converged: the paper step overshoots 12.82 mm at 1 ms against 11.54 mm at 0.05 ms.
+//! - **multirate**: the physics step is cut into sub-steps of at most
+//!   [`MAX_CONTACT_STEP_S`] (20 at 1 ms), in which the three motor sides, their motors
+//!   (so the back-EMF follows a bounce) and a stand-in for the arms advance together by
+//!   symplectic Euler. The stand-in is the arms' own dynamics linearized over the step:
+//!   the true mechanism's mass matrix at the step's start (Codourey's closed form, which
+//!   couples the arms through the platform) and the rest of their acceleration (gravity,
+//!   rods, friction, loads) as the last step showed it. The mechanism takes each gear's
+//!   mean coupling torque over its step: the impulse the contact passed. This is
+//!   multirate integration of a stiff subsystem inside a slow one (C. W. Gear and
+//!   D. R. Wells, "Multirate linear multistep methods", BIT 24(4), 1984). Its figures
+//!   converge as the step or rapier's substeps shrink, which the held coupling's do
+//!   not; on rapier the substep size is then the limit (docs/drivetrain.md,
+//!   "Convergence").
+//!
+//! Held is the multirate loop with one sub-step, so one piece of code serves both. The
+//! same block serves rapier and the analytic engine. Real bodies and a limited joint in rapier were the alternative; they would
+//! put the stiff contact into the projected Gauss–Seidel solve, whose sag at 4 × 10
+//! iterations is the twin's accuracy limit already (docs/physics.md), and would have no
+//! counterpart in the analytic engine.
+
+use nalgebra::{Matrix3, Vector3};
+use serde::{Deserialize, Serialize};
 
 use crate::robot::GearCompliance;
+
+/// The longest sub-step of the contacts (s). The locked gear rings at 28 Hz and the
+/// contact against a free arm at about 50 Hz, so 50 µs resolves either to better than
+/// 0.01 % in frequency, at a cost (three joints × 20 scalar updates a millisecond) that
+/// does not show beside the mechanism's step.
+pub const MAX_CONTACT_STEP_S: f64 = 5e-5;
+
+/// The arms as the gears see them over one physics step, linearized: their angles and
+/// rates at the step's start, the inverse of their mass matrix there, and the
+/// acceleration they would have without any gear torque (the rest of their torque:
+/// gravity, the rods, friction, the loads).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Arms {
+    pub theta: [f64; 3],
+    pub omega: [f64; 3],
+    pub inverse_inertia: Matrix3<f64>,
+    pub free_acceleration: [f64; 3],
+}
+
+impl Arms {
+    /// Arms held still at `theta` (a bench's locked outputs).
+    pub fn locked(theta: [f64; 3]) -> Self {
+        Arms { theta, omega: [0.0; 3], inverse_inertia: Matrix3::zeros(), free_acceleration: [0.0; 3] }
+    }
+}
+
+/// How each gear's contact couples to the mechanism over a physics step.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum GearCoupling {
+    /// The gear's torque at the step's start, held over it.
+    #[default]
+    Held,
+    /// The contacts in sub-steps of at most `MAX_CONTACT_STEP_S`, with the motors and a
+    /// linearized stand-in for the arms; the mechanism takes the mean torque.
+    Multirate,
+}
+
+impl GearCoupling {
+    /// The contact's sub-steps in a physics step of `h`.
+    pub fn sub_steps(self, h: f64) -> usize {
+        match self {
+            GearCoupling::Held => 1,
+            GearCoupling::Multirate => ((h / MAX_CONTACT_STEP_S).ceil() as usize).max(1),
+        }
+    }
+}
+
+/// One physics step of `h` of the three gears against `arms`, in `sub_steps`, each gear
+/// driven by its motor: `motor(i, speed, hs)` advances motor i by a sub-step `hs` at its
+/// speed (at the gear's output) and returns its torque there, so the motor's back-EMF
+/// follows the motor side through a bounce. Returns the torque each arm receives over
+/// the step: the mean over the sub-steps (a compliant gear's impulse over h).
+pub fn transmit(
+    drivetrains: &mut [Drivetrain; 3],
+    arms: &Arms,
+    h: f64,
+    sub_steps: usize,
+    motor: &mut dyn FnMut(usize, f64, f64) -> f64,
+) -> [f64; 3] {
+    let n = sub_steps.max(1);
+    let hs = h / n as f64;
+    let (mut theta, mut omega) = (Vector3::from(arms.theta), Vector3::from(arms.omega));
+    let free = Vector3::from(arms.free_acceleration);
+    let mut sum = [0.0; 3];
+    for _ in 0..n {
+        let tau = Vector3::from_fn(|i, _| match &mut drivetrains[i] {
+            Drivetrain::Rigid => motor(i, omega[i], hs),
+            Drivetrain::Compliant(g) => {
+                let motor_nm = motor(i, g.omega, hs);
+                g.advance(motor_nm, theta[i], omega[i], hs)
+            }
+        });
+        omega += hs * (free + arms.inverse_inertia * tau);
+        theta += hs * omega;
+        for i in 0..3 {
+            sum[i] += tau[i];
+        }
+    }
+    // equal sub-steps: the impulse over h is the mean (and one sub-step's torque itself)
+    sum.map(|t| t / n as f64)
+}
 
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum Drivetrain {
@@ -74,13 +178,25 @@ impl GearTrain {
         }
     }
 
-    /// One physics step of `h` with `motor_nm` (the gear output's torque from the motor)
-    /// on the motor side and the arm at `arm_theta`, `arm_omega`; returns the coupling
-    /// torque on the arm over the step.
-    pub fn step(&mut self, motor_nm: f64, arm_theta: f64, arm_omega: f64, h: f64) -> f64 {
+    /// One sub-step of `h` with `motor_nm` (the gear output's torque from the motor) on
+    /// the motor side and the arm at `arm_theta`, `arm_omega`; returns the coupling torque
+    /// on the arm at the sub-step's start.
+    fn advance(&mut self, motor_nm: f64, arm_theta: f64, arm_omega: f64, h: f64) -> f64 {
         let tau = self.coupling(self.theta - arm_theta, self.omega - arm_omega);
         self.omega += h * (motor_nm - tau) / self.inertia;
         self.theta += h * self.omega;
+        tau
+    }
+
+    /// One physics step of `h` against an arm held at `arm_theta` (a bench's locked
+    /// output), in `coupling`'s sub-steps; returns the mean coupling torque.
+    pub fn step_locked(&mut self, motor_nm: f64, arm_theta: f64, h: f64, coupling: GearCoupling) -> f64 {
+        let mut one = [Drivetrain::Compliant(*self), Drivetrain::Rigid, Drivetrain::Rigid];
+        let locked = Arms::locked([arm_theta, 0.0, 0.0]);
+        let tau = transmit(&mut one, &locked, h, coupling.sub_steps(h), &mut |_, _, _| motor_nm)[0];
+        if let Drivetrain::Compliant(g) = one[0] {
+            *self = g;
+        }
         tau
     }
 
@@ -131,14 +247,6 @@ impl Drivetrain {
         }
     }
 
-    /// One physics step: the torque the arm receives over it.
-    pub fn transmit(&mut self, motor_nm: f64, arm_theta: f64, arm_omega: f64, h: f64) -> f64 {
-        match self {
-            Drivetrain::Rigid => motor_nm,
-            Drivetrain::Compliant(g) => g.step(motor_nm, arm_theta, arm_omega, h),
-        }
-    }
-
     pub fn is_rigid(&self) -> bool {
         matches!(self, Drivetrain::Rigid)
     }
@@ -152,14 +260,18 @@ mod tests {
         GearCompliance { backlash_rad: 1f64.to_radians(), stiffness_nm_per_rad: 4125.0, damping_nm_s_per_rad: 2.3 }
     }
 
+    const COUPLINGS: [GearCoupling; 2] = [GearCoupling::Held, GearCoupling::Multirate];
+
     #[test]
     fn a_steady_holding_torque_is_carried_at_the_preloaded_twist_and_reads_true() {
-        let mut g = GearTrain::at_rest(gear(), 0.13, 0.07, 2.5);
-        for _ in 0..2000 {
-            assert!((g.step(2.5, 0.07, 0.0, 1e-3) - 2.5).abs() < 1e-9);
+        for coupling in COUPLINGS {
+            let mut g = GearTrain::at_rest(gear(), 0.13, 0.07, 2.5);
+            for _ in 0..2000 {
+                assert!((g.step_locked(2.5, 0.07, 1e-3, coupling) - 2.5).abs() < 1e-9);
+            }
+            assert!((g.motor_reading() - 0.07).abs() < 1e-12, "zeroed with the play preloaded");
+            assert!((g.motor_theta() - 0.07 - (0.5f64.to_radians() + 2.5 / 4125.0)).abs() < 1e-12);
         }
-        assert!((g.motor_reading() - 0.07).abs() < 1e-12, "zeroed with the play preloaded");
-        assert!((g.motor_theta() - 0.07 - (0.5f64.to_radians() + 2.5 / 4125.0)).abs() < 1e-12);
     }
 
     #[test]
@@ -179,20 +291,22 @@ mod tests {
     /// next it never grows; the damper takes some at every contact.
     #[test]
     fn bouncing_in_the_play_never_gains_energy() {
-        let mut g = GearTrain::at_rest(gear(), 0.13, 0.0, 0.0);
-        g.omega = 0.5;
-        let mut flights: Vec<f64> = Vec::new();
-        let mut in_flight = true;
-        for _ in 0..20_000 {
-            g.step(0.0, 0.0, 0.0, 1e-3);
-            let free = g.coupling(g.theta, g.omega) == 0.0 && g.theta.abs() < g.gear.backlash_rad / 2.0;
-            if free && !in_flight {
-                flights.push(0.5 * g.inertia * g.omega * g.omega);
+        for coupling in COUPLINGS {
+            let mut g = GearTrain::at_rest(gear(), 0.13, 0.0, 0.0);
+            g.omega = 0.5;
+            let mut flights: Vec<f64> = Vec::new();
+            let mut in_flight = true;
+            for _ in 0..20_000 {
+                g.step_locked(0.0, 0.0, 1e-3, coupling);
+                let free = g.coupling(g.theta, g.omega) == 0.0 && g.theta.abs() < g.gear.backlash_rad / 2.0;
+                if free && !in_flight {
+                    flights.push(0.5 * g.inertia * g.omega * g.omega);
+                }
+                in_flight = free;
             }
-            in_flight = free;
+            assert!(flights.len() > 5, "{coupling:?}: {} flights", flights.len());
+            assert!(flights.windows(2).all(|w| w[1] <= w[0]), "{coupling:?}: {flights:?}");
+            assert!(flights[flights.len() - 1] < 0.5 * flights[0], "{coupling:?}: the damper took energy out: {flights:?}");
         }
-        assert!(flights.len() > 5, "{} flights", flights.len());
-        assert!(flights.windows(2).all(|w| w[1] <= w[0]), "{flights:?}");
-        assert!(flights[flights.len() - 1] < 0.5 * flights[0], "the damper took energy out: {flights:?}");
     }
 }

@@ -29,7 +29,7 @@ pub use delay::MeasurementDelay;
 pub use delta_io::DeltaIo;
 pub use delta_plant::DeltaPlant;
 pub use deviations::{DrivetrainModel, PerArm, PlantSection};
-pub use drivetrain::{Drivetrain, GearTrain};
+pub use drivetrain::{transmit, Arms, Drivetrain, GearCoupling, GearTrain, MAX_CONTACT_STEP_S};
 pub use encoder::{standard_normal, Encoder};
 pub use friction::{LuGre, ShoulderFriction};
 pub use lamp::LampSpec;

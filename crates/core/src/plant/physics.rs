@@ -57,6 +57,9 @@ pub struct PhysicsConfig {
     /// rapier's `num_internal_stabilization_iterations`: the bias-free pass after each
     /// substep's solve. Measured to change no result on this mechanism (README, "Physics").
     pub stabilization_iterations: usize,
+    /// How each gear's contact couples to the mechanism over a step (`plant/drivetrain.rs`):
+    /// `held` (the default) or `multirate` (converges where the play is crossed fast).
+    pub gear_coupling: super::drivetrain::GearCoupling,
 }
 
 impl Default for PhysicsConfig {
@@ -74,6 +77,7 @@ impl Default for PhysicsConfig {
             link_colliders: false,
             merge_fixed_links: true,
             stabilization_iterations: 0,
+            gear_coupling: super::drivetrain::GearCoupling::Held,
         }
     }
 }

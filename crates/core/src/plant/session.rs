@@ -26,15 +26,15 @@
 //! # Ok::<(), Box<dyn std::error::Error>>(())
 //! ```
 
-use nalgebra::Vector3;
+use nalgebra::{Matrix3, Vector3};
 
 use super::delay::MeasurementDelay;
 use super::delta_plant::DeltaPlant;
-use super::drivetrain::{Drivetrain, GearTrain};
+use super::drivetrain::{transmit, Arms, Drivetrain, GearTrain};
 use super::settings::EncoderLocation;
 use super::true_plant::TruePlant;
 use super::watchdog::Watchdog;
-use crate::kinematics::{statics, DeltaKinematics};
+use crate::kinematics::{statics, DeltaDynamics, DeltaKinematics};
 use crate::model::DeltaModel;
 use crate::plant::Encoder;
 pub use crate::plant::PlantSettings;
@@ -113,6 +113,15 @@ pub struct PlantSession {
     joint_torque_per_amp: [f64; 3],
     /// The gear between each motor and its arm.
     drivetrains: [Drivetrain; 3],
+    /// The contact's sub-steps in a physics step: 1 for the held coupling.
+    gear_sub_steps: usize,
+    /// The true arms' closed-form dynamics (the arm side of a compliant gear), which the
+    /// gears' contact sub-steps move the arms by; None when every gear is rigid or the
+    /// coupling takes one sub-step.
+    arm_dynamics: Option<DeltaDynamics>,
+    /// The arms' rates and the torques they were given at the last physics step: the
+    /// rest of their acceleration (gravity, rods, friction) is what that step showed.
+    last_arms: ([f64; 3], [f64; 3]),
     /// Where the encoders sit: before the gear's play (the motor) or after it (the arm).
     encoder_location: EncoderLocation,
     encoders: Vec<Encoder>,
@@ -145,7 +154,7 @@ impl PlantSession {
         let truth = TruePlant::new(model, settings.payload_kg, &settings.plant);
         let plant = super::delta_plant::build(model, &truth, &settings.physics);
         let mut motors: Vec<DcMotor> = truth.actuators.iter().map(DcMotor::new).collect();
-        let home = plant.theta();
+        let (home, home_rate) = (plant.theta(), plant.theta_rate());
         let hold =
             statics::holding_torques(&truth.kinematics, &truth.masses, &home, truth.payload_kg, Vector3::zeros()).unwrap_or([0.0; 3]);
         let joint_torque_per_amp = [0, 1, 2].map(|i| truth.actuators[i].joint_torque_per_amp());
@@ -160,6 +169,11 @@ impl PlantSession {
                 None => Drivetrain::Rigid,
             }
         });
+        let gear_sub_steps = settings.physics.gear_coupling.sub_steps(settings.physics.dt_s);
+        let arm_dynamics = (gear_sub_steps > 1 && !drivetrains.iter().all(Drivetrain::is_rigid)).then(|| {
+            let rotors = [0, 1, 2].map(|i| truth.rotor_on_arm_kg_m2(i));
+            DeltaDynamics::new(&truth.kinematics, &truth.masses, rotors, truth.payload_kg)
+        });
         let s = &settings.sensors;
         let mut session = PlantSession {
             kinematics: model.kinematics.clone(),
@@ -167,6 +181,9 @@ impl PlantSession {
             motors,
             joint_torque_per_amp,
             drivetrains,
+            gear_sub_steps,
+            arm_dynamics,
+            last_arms: (home_rate, hold),
             encoder_location: s.encoder_location,
             encoders: truth.encoders(s.encoder, s.noise_counts, s.seed, s.encoder_location),
             delay: MeasurementDelay::new(truth.measurement_delay_samples),
@@ -211,18 +228,24 @@ impl PlantSession {
             let omega = self.plant.theta_rate();
             // a compliant gear couples through the arm's angle too
             let theta = if rigid { [0.0; 3] } else { self.plant.theta() };
-            let mut tau = [0.0; 3];
-            for i in 0..3 {
-                let motor_omega = self.drivetrains[i].motor_omega(omega[i]);
-                self.motor[i] = match inputs.drive {
-                    Drive::Voltage(v) => self.motors[i].step(v[i], motor_omega, self.dt_s),
-                    Drive::JointTorque(t) => {
-                        MotorOutput { current_a: t[i] / self.joint_torque_per_amp[i], joint_torque_nm: t[i], ..MotorOutput::default() }
-                    }
+            let (motors, out, per_amp) = (&mut self.motors, &mut self.motor, self.joint_torque_per_amp);
+            let mut drive = |i: usize, speed: f64, h: f64| {
+                out[i] = match inputs.drive {
+                    Drive::Voltage(v) => motors[i].step(v[i], speed, h),
+                    Drive::JointTorque(t) => MotorOutput { current_a: t[i] / per_amp[i], joint_torque_nm: t[i], ..MotorOutput::default() },
                 };
-                self.gear_torque[i] = self.drivetrains[i].transmit(self.motor[i].joint_torque_nm, theta[i], omega[i], self.dt_s);
-                tau[i] = self.gear_torque[i] + inputs.load_torque_nm[i];
-            }
+                out[i].joint_torque_nm
+            };
+            self.gear_torque = match rigid {
+                // a rigid gear passes the motor's torque at the step's start, held over it
+                true => [0, 1, 2].map(|i| drive(i, omega[i], self.dt_s)),
+                false => {
+                    let arms = arms_over_step(self.arm_dynamics.as_ref(), self.last_arms, self.dt_s, theta, omega, inputs.load_torque_nm);
+                    transmit(&mut self.drivetrains, &arms, self.dt_s, self.gear_sub_steps, &mut drive)
+                }
+            };
+            let tau = [0, 1, 2].map(|i| self.gear_torque[i] + inputs.load_torque_nm[i]);
+            self.last_arms = (omega, tau);
             self.plant.set_torques(tau);
             if force != Vector3::zeros() {
                 self.plant.add_platform_force(force);
@@ -320,4 +343,24 @@ fn check_finite(inputs: &PlantInputs) -> Result<(), StepError> {
         Some((name, value)) => Err(StepError::NotFinite { name, value }),
         None => Ok(()),
     }
+}
+
+/// The arms as the gears' contact sub-steps see them over the next physics step of
+/// `dt`: the true mass matrix at `theta`, and the acceleration the last step showed
+/// (`last`: its rates and the torques it gave) less what its torques gave, plus what
+/// this step's load gives.
+fn arms_over_step(
+    dynamics: Option<&DeltaDynamics>,
+    last: ([f64; 3], [f64; 3]),
+    dt: f64,
+    theta: [f64; 3],
+    omega: [f64; 3],
+    load_nm: [f64; 3],
+) -> Arms {
+    let inverse_inertia = dynamics.and_then(|d| d.mass_matrix(&theta)).and_then(|m| m.try_inverse()).unwrap_or_else(Matrix3::zeros);
+    let (last_omega, last_tau) = last;
+    let acceleration = Vector3::from_fn(|i, _| (omega[i] - last_omega[i]) / dt);
+    let since = Vector3::from_fn(|i, _| last_tau[i] - load_nm[i]);
+    let free = acceleration - inverse_inertia * since;
+    Arms { theta, omega, inverse_inertia, free_acceleration: free.into() }
 }

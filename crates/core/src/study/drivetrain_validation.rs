@@ -17,7 +17,9 @@
 use serde::Serialize;
 
 use crate::model::DeltaModel;
-use crate::plant::{Drive, GearTrain, PhysicsConfig, PlantInputs, PlantOutputs, PlantSection, PlantSession, PlantSettings, SensorSettings};
+use crate::plant::{
+    Drive, GearCoupling, GearTrain, PhysicsConfig, PlantInputs, PlantOutputs, PlantSection, PlantSession, PlantSettings, SensorSettings,
+};
 
 pub const DRIVETRAIN_TARGET_REL: f64 = 0.02;
 
@@ -77,7 +79,7 @@ pub fn validate_drivetrain(model: &DeltaModel, physics: &PhysicsConfig) -> Optio
     let friction = model.mechanism.joint_friction(model.geometry.arms[0].shoulder_joint);
     let stribeck = friction.stribeck?;
     let cycle = hysteresis(model, physics);
-    let (resonance_hz, damping_ratio) = pluck(gear, actuator.reflected_inertia_kg_m2(), physics.dt_s);
+    let (resonance_hz, damping_ratio) = pluck(gear, actuator.reflected_inertia_kg_m2(), physics.dt_s, physics.gear_coupling);
     let inertia = actuator.reflected_inertia_kg_m2();
     let natural_hz = (gear.stiffness_nm_per_rad / inertia).sqrt() / std::f64::consts::TAU;
     let model_damping = gear.damping_nm_s_per_rad / (2.0 * (gear.stiffness_nm_per_rad * inertia).sqrt());
@@ -210,14 +212,14 @@ pub fn hysteresis(model: &DeltaModel, physics: &PhysicsConfig) -> ReversalCycle 
 
 /// (b): the locked-output ring-down after a pluck of 0.5 N m worth of twist on a 2 N m
 /// preload (the contact never opens); returns (natural frequency Hz, damping ratio).
-pub fn pluck(gear: crate::robot::GearCompliance, inertia: f64, dt: f64) -> (f64, f64) {
+pub fn pluck(gear: crate::robot::GearCompliance, inertia: f64, dt: f64, coupling: GearCoupling) -> (f64, f64) {
     let preload = 2.0;
     let rest = GearTrain::at_rest(gear, inertia, 0.0, preload);
     let equilibrium = rest.motor_theta();
     let mut g = rest.plucked(0.5 / gear.stiffness_nm_per_rad);
     let x: Vec<f64> = (0..((0.5 / dt).round() as usize))
         .map(|_| {
-            g.step(preload, 0.0, 0.0, dt);
+            g.step_locked(preload, 0.0, dt, coupling);
             g.motor_theta() - equilibrium
         })
         .collect();
