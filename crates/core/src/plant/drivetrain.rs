@@ -39,10 +39,10 @@
 //!   "Convergence").
 //!
 //! Held is the multirate loop with one sub-step, so one piece of code serves both. The
-//! same block serves rapier and the analytic engine. Real bodies and a limited joint in rapier were the alternative; they would
-//! put the stiff contact into the projected Gauss–Seidel solve, whose sag at 4 × 10
-//! iterations is the twin's accuracy limit already (docs/physics.md), and would have no
-//! counterpart in the analytic engine.
+//! same block serves rapier and the analytic engine. Real bodies and a limited joint in
+//! rapier were the alternative; they would put the stiff contact into the projected
+//! Gauss–Seidel solve, whose sag at 4 × 10 iterations is the twin's accuracy limit
+//! already (docs/physics.md), and would have no counterpart in the analytic engine.
 
 use nalgebra::{Matrix3, Vector3};
 use serde::{Deserialize, Serialize};
@@ -117,7 +117,7 @@ pub fn transmit(
         let tau = Vector3::from_fn(|i, _| match &mut drivetrains[i] {
             Drivetrain::Rigid => motor(i, omega[i], hs),
             Drivetrain::Compliant(g) => {
-                let motor_nm = motor(i, g.omega, hs);
+                let motor_nm = motor(i, g.motor_omega(), hs);
                 g.advance(motor_nm, theta[i], omega[i], hs)
             }
         });
@@ -223,14 +223,6 @@ impl GearTrain {
 }
 
 impl Drivetrain {
-    /// The motor's speed at the output, from the arm's (the motor's back-EMF follows it).
-    pub fn motor_omega(&self, arm_omega: f64) -> f64 {
-        match self {
-            Drivetrain::Rigid => arm_omega,
-            Drivetrain::Compliant(g) => g.motor_omega(),
-        }
-    }
-
     /// The motor side's angle (rad, θ convention).
     pub fn motor_theta(&self, arm_theta: f64) -> f64 {
         match self {

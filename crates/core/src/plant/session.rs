@@ -357,7 +357,9 @@ fn arms_over_step(
     omega: [f64; 3],
     load_nm: [f64; 3],
 ) -> Arms {
-    let inverse_inertia = dynamics.and_then(|d| d.mass_matrix(&theta)).and_then(|m| m.try_inverse()).unwrap_or_else(Matrix3::zeros);
+    // one sub-step (the held coupling) reads the arms' angles and rates only
+    let Some(dynamics) = dynamics else { return Arms { theta, omega, ..Arms::locked(theta) } };
+    let inverse_inertia = dynamics.mass_matrix(&theta).and_then(|m| m.try_inverse()).unwrap_or_else(Matrix3::zeros);
     let (last_omega, last_tau) = last;
     let acceleration = Vector3::from_fn(|i, _| (omega[i] - last_omega[i]) / dt);
     let since = Vector3::from_fn(|i, _| last_tau[i] - load_nm[i]);

@@ -45,9 +45,11 @@ fn prepare_unlocated(scenario: &mut Scenario) -> Result<DeltaModel> {
     Ok(model)
 }
 
-/// Checks the `[plant]` deviations and the `[sensors]` against the model; names the key.
+/// Checks the `[plant]` deviations (their ranges, then against the model) and the
+/// `[sensors]` against the model; names the key. Every run passes it, so a plant a study
+/// drew meets the checks a scenario's own does.
 pub fn check_plant(model: &DeltaModel, s: &Scenario) -> Result<()> {
-    let plant = TruePlant::check(model, &s.plant).map_err(|(k, r)| (format!("plant.{k}"), r));
+    let plant = s.plant.validate().and_then(|()| TruePlant::check(model, &s.plant)).map_err(|(k, r)| (format!("plant.{k}"), r));
     let sensors = || TruePlant::check_sensors(model, &s.sensors).map_err(|(k, r)| (format!("sensors.{k}"), r));
     plant.and_then(|()| sensors()).map_err(|(key, reason)| Error::Scenario { file: s.source.clone(), location: String::new(), key, reason })
 }
@@ -152,14 +154,6 @@ impl<'a> Runner<'a> {
     }
 
     fn run_unlocated(&self, name: &str, observers: Observers<'_>) -> Result<ControllerReport> {
-        // a plant drawn by a study meets the checks `run` puts a scenario's own through
-        self.scenario.plant.validate().map_err(|(k, r)| Error::Scenario {
-            file: self.scenario.source.clone(),
-            location: String::new(),
-            key: format!("plant.{k}"),
-            reason: r,
-        })?;
-        check_plant(self.model, self.scenario)?;
         let mut metrics = MetricsRecorder::new(self.scenario).rated(self.model);
         let outcome = {
             let mut all: Vec<&mut dyn Observer> = vec![&mut metrics];

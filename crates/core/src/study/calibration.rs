@@ -817,7 +817,7 @@ fn study_plant(
                 || EndError([0, 1, 2].map(|_| crate::sim::metrics::signal::SteadyStateError::new(crate::sim::metrics::SSE_WINDOW_S)));
             let mut ends: Vec<EndError> = one.compare.iter().map(|_| window()).collect();
             let observers = ends.iter_mut().map(|e| vec![e as &mut (dyn crate::sim::Observer + Send)]).collect();
-            match crate::sim::check_plant(m, &one).and_then(|()| crate::sim::Runner::new(m, &one).cancelled_by(cancel).run_all(observers)) {
+            match crate::sim::Runner::new(m, &one).cancelled_by(cancel).run_all(observers) {
                 Ok(r) => r.results.iter().zip(&ends).map(|(r, e)| ExperimentErrors::of(r, e)).collect(),
                 Err(e) => vec![ExperimentErrors::failed(e.to_string()); one.compare.len()],
             }
