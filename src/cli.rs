@@ -7,7 +7,7 @@ use std::path::{Path, PathBuf};
 use crate::bench::BenchCommand;
 use crate::commands::{calibrate, export, fuzzy, kin, model, report, run, sweep, tune, validate};
 use crate::recording::RerunTarget;
-use delta_twin_core::plant::{Engine, Formulation, PhysicsConfig};
+use delta_twin_core::plant::{Engine, Formulation, GearCoupling, PhysicsConfig};
 use delta_twin_core::{DeltaModel, Error, Result};
 
 #[derive(Debug, Parser)]
@@ -111,6 +111,12 @@ pub struct SolverArgs {
     /// The mechanism's simulator: rapier (the truth) or the analytic surrogate.
     #[arg(long, value_name = "rapier|analytic", value_parser = by_name::<Engine>)]
     pub engine: Option<Engine>,
+    /// How each gear's contact couples to the mechanism (default multirate).
+    #[arg(long, value_name = "multirate|held", value_parser = by_name::<GearCoupling>)]
+    pub gear_coupling: Option<GearCoupling>,
+    /// rapier's substeps in a step with a gear's impact (default 16).
+    #[arg(long)]
+    pub impact_substeps: Option<usize>,
 }
 
 impl SolverArgs {
@@ -124,6 +130,8 @@ impl SolverArgs {
         p.stabilization_iterations = self.stabilization_iterations.unwrap_or(p.stabilization_iterations);
         p.warmstart = self.warmstart.unwrap_or(p.warmstart);
         p.engine = self.engine.unwrap_or(p.engine);
+        p.gear_coupling = self.gear_coupling.unwrap_or(p.gear_coupling);
+        p.impact_substeps = self.impact_substeps.unwrap_or(p.impact_substeps);
         p.validate().map_err(|(k, r)| Error::Input(format!("--{}: {r}", k.replace('_', "-"))))?;
         Ok(p)
     }

@@ -1,13 +1,14 @@
 //! The drivetrain as built (docs/drivetrain.md): the gear's play crossed under a slow
 //! reversal with the arm standing still, the locked gear's ring-down, the encoders on
-//! either side of the play, and the cleaning jet's reversal on `jet_reversal.toml`.
+//! either side of the play, the cleaning jet's reversal on `jet_reversal.toml`, the
+//! gear's load, and the default solver's convergence against a 0.05 ms step.
 
 mod common;
 
 use common::{root, run_with_frames};
 use delta_twin_core::config::Scenario;
 use delta_twin_core::plant::{
-    Drive, EncoderLocation, GearCoupling, PhysicsConfig, PlantInputs, PlantSection, PlantSession, PlantSettings, SensorSettings,
+    Drive, EncoderLocation, Engine, GearCoupling, PhysicsConfig, PlantInputs, PlantSection, PlantSession, PlantSettings, SensorSettings,
 };
 use delta_twin_core::sim::Frame;
 use delta_twin_core::study::drivetrain_validation::{hysteresis, pluck};
@@ -172,34 +173,58 @@ fn the_saturated_step_drives_the_gear_past_its_intermittent_rating() {
 }
 
 /// The paper step's x and y overshoot (mm, physics platform) of each controller, with
-/// the gear coupled as `coupling` at `dt_s` and `substeps` on `engine`.
-fn step_overshoot(coupling: GearCoupling, dt_s: f64, substeps: usize, engine: delta_twin_core::plant::Engine) -> Vec<[f64; 2]> {
+/// the gear coupled as `coupling` at `dt_s` and `substeps` on `engine`, the rest of the
+/// solver as `physics` has it.
+fn step_overshoot(physics: PhysicsConfig, coupling: GearCoupling, dt_s: f64, substeps: usize, engine: Engine) -> Vec<[f64; 2]> {
     let mut s = Scenario::load(&root().join("scenarios/paper_step.toml")).unwrap();
-    (s.physics.gear_coupling, s.physics.dt_s, s.physics.substeps, s.physics.engine) = (coupling, dt_s, substeps, engine);
+    s.physics = PhysicsConfig { gear_coupling: coupling, dt_s, substeps, engine, ..physics };
     let r = common::run(s);
     r.results.iter().map(|c| ["x", "y"].map(|a| c.metrics.physics_axes[a].overshoot_mm.unwrap())).collect()
 }
 
+/// The reference solver: 0.05 ms, 4 substeps at every step.
+fn reference() -> PhysicsConfig {
+    PhysicsConfig { dt_s: 5e-5, impact_substeps: 4, ..PhysicsConfig::default() }
+}
+
 /// Where the saturated step slams the play, the held coupling is far from the converged
-/// answer at the default step; the multirate coupling converges: on the analytic engine
-/// at the default step itself, on rapier once its substeps are fine enough (16 at 1 ms;
-/// at the default 4 rapier's own substep size leaves 5 % in x).
+/// answer at the default step; the multirate coupling converges on the analytic engine
+/// at the default step itself, and on rapier with its impact substeps: the default
+/// settings are within 2 % of the 0.05 ms step, x and y, both controllers.
 #[test]
-fn the_multirate_coupling_converges_where_the_play_is_crossed_fast() {
-    use delta_twin_core::plant::Engine;
+fn the_default_solver_converges_where_the_play_is_crossed_fast() {
     let rel = |a: f64, b: f64| (a / b - 1.0).abs();
-    let fine = step_overshoot(GearCoupling::Multirate, 5e-5, 4, Engine::Analytic);
-    let (held, multirate) =
-        (step_overshoot(GearCoupling::Held, 1e-3, 4, Engine::Analytic), step_overshoot(GearCoupling::Multirate, 1e-3, 4, Engine::Analytic));
+    let d = PhysicsConfig::default();
+    let fine = step_overshoot(reference(), GearCoupling::Multirate, 5e-5, 4, Engine::Analytic);
+    let held = step_overshoot(d.clone(), GearCoupling::Held, 1e-3, 4, Engine::Analytic);
+    let multirate = step_overshoot(d.clone(), GearCoupling::Multirate, 1e-3, 4, Engine::Analytic);
     for ((h, m), f) in held.iter().zip(&multirate).zip(&fine) {
         eprintln!("analytic engine, x/y overshoot: held {h:?}, multirate {m:?}, 0.05 ms {f:?}");
         assert!(rel(h[0], f[0]) > 0.1 && rel(h[1], f[1]) > 0.2, "the held coupling is off: {h:?} vs {f:?}");
         assert!(rel(m[0], f[0]) < 0.01 && rel(m[1], f[1]) < 0.03, "the multirate coupling converges: {m:?} vs {f:?}");
     }
-    let fine = step_overshoot(GearCoupling::Multirate, 5e-5, 4, Engine::Rapier);
-    let sixteen = step_overshoot(GearCoupling::Multirate, 1e-3, 16, Engine::Rapier);
-    for (m, f) in sixteen.iter().zip(&fine) {
-        eprintln!("rapier, 1 ms x 16 substeps, multirate {m:?}, 0.05 ms {f:?}");
+    let fine = step_overshoot(reference(), GearCoupling::Multirate, 5e-5, 4, Engine::Rapier);
+    let default = step_overshoot(d.clone(), d.gear_coupling, d.dt_s, d.substeps, d.engine);
+    let without_impact_substeps = step_overshoot(PhysicsConfig { impact_substeps: 4, ..d.clone() }, d.gear_coupling, d.dt_s, 4, d.engine);
+    for ((m, f), plain) in default.iter().zip(&fine).zip(&without_impact_substeps) {
+        eprintln!("rapier, x/y overshoot: the default {m:?}, without impact substeps {plain:?}, 0.05 ms {f:?}");
         assert!(rel(m[0], f[0]) < 0.02 && rel(m[1], f[1]) < 0.02, "{m:?} vs {f:?}");
+        assert!(rel(plain[1], f[1]) > 0.1, "4 substeps at the impacts leave rapier's own error: {plain:?} vs {f:?}");
+    }
+}
+
+/// The jet's slow crossing of the play: the platform's rise under it (mean over
+/// 2.0–2.2 s less 1.1–1.2 s, physics z, mm) within 0.01 mm of the 0.05 ms step.
+#[test]
+fn the_jets_crossing_is_converged_at_the_default_step() {
+    let rise = |physics: PhysicsConfig| -> Vec<f64> {
+        let mut s = Scenario::load(&root().join("scenarios/jet_reversal.toml")).unwrap();
+        s.physics = physics;
+        run_with_frames(s).1.iter().map(|f| (window(f, 2.0, 2.2).0.z - window(f, 1.1, 1.2).0.z) * 1e3).collect()
+    };
+    let (default, fine) = (rise(PhysicsConfig::default()), rise(reference()));
+    eprintln!("jet rise (mm): default {default:?}, 0.05 ms {fine:?}");
+    for (d, f) in default.iter().zip(&fine) {
+        assert!(*d > 5.0 && (d - f).abs() < 0.01, "{d} vs {f}");
     }
 }

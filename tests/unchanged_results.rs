@@ -94,8 +94,10 @@ fn the_shipped_scenarios_keep_their_metrics_to_the_bit_on_the_ideal_drivetrain()
 }
 
 /// The four controllers side by side on the drivetrain as built, at today's solver,
-/// against the metrics this release wrote (`golden/controllers_disturbance.json`): the
-/// model-based controllers are held to the bit like the paper's two.
+/// against the metrics this release wrote (`golden/controllers_disturbance.json`,
+/// re-written when the converging gear coupling became the default; the figures before
+/// it are beside the new in docs/controllers.md): the model-based controllers are held
+/// to the bit like the paper's two.
 #[test]
 fn the_four_controllers_keep_their_metrics_to_the_bit() {
     let golden: serde_json::Value =

@@ -1,7 +1,8 @@
 //! `delta-twin bench` (speed): the paper step with fuzzy PID at dt = 1 ms, rerun off and
 //! then on, and beside it the same run on the baseline plant (no fixed-link merge,
-//! rapier's default stabilization pass, joint warm start on), alternated in one
-//! sitting so that both see the same machine. Speed is measured here, never asserted in tests.
+//! rapier's default stabilization pass, joint warm start on) and under the held gear
+//! coupling (what the converging coupling costs), alternated in one sitting so that
+//! all see the same machine. Speed is measured here, never asserted in tests.
 
 use serde::Serialize;
 
@@ -9,6 +10,7 @@ use crate::cli::{default_scenario, print_json, SolverArgs};
 use crate::commands::run::{execute_scenario, RunOptions};
 use crate::recording::RerunTarget;
 use delta_twin_core::config::Scenario;
+use delta_twin_core::plant::GearCoupling;
 use delta_twin_core::{Error, Result};
 
 #[derive(Debug, Serialize)]
@@ -20,6 +22,8 @@ pub struct BenchReport {
     pub engine: delta_twin_core::plant::Engine,
     pub merge_fixed_links: bool,
     pub stabilization_iterations: usize,
+    pub gear_coupling: GearCoupling,
+    pub impact_substeps: usize,
     pub repeats: usize,
     pub steps_per_second: f64,
     pub real_time_factor: f64,
@@ -32,7 +36,17 @@ pub struct BenchReport {
     /// The same run on the plant before the speed work: `merge_fixed_links = false`,
     /// one stabilization iteration and the joint warm start on; rerun off.
     pub baseline: Baseline,
+    /// The same run under the held gear coupling (rerun off): the cost of the
+    /// converging one. None when the bench runs the held coupling itself.
+    pub held_coupling: Option<HeldCoupling>,
     pub targets: Targets,
+}
+
+#[derive(Debug, Serialize)]
+pub struct HeldCoupling {
+    pub real_time_factor: f64,
+    /// real_time_factor / held real_time_factor (the floor: 0.8).
+    pub ratio: f64,
 }
 
 #[derive(Debug, Serialize)]
@@ -92,10 +106,16 @@ pub fn run(repeats: usize, json: bool, solver: &SolverArgs) -> Result<()> {
     baseline_scenario.physics.merge_fixed_links = false;
     baseline_scenario.physics.stabilization_iterations = 1;
     baseline_scenario.physics.warmstart = true;
-    let (mut off, mut on, mut base) = (Vec::new(), Vec::new(), Vec::new());
+    let mut held_scenario = scenario.clone();
+    held_scenario.physics.gear_coupling = GearCoupling::Held;
+    let compare_held = physics.gear_coupling != GearCoupling::Held;
+    let (mut off, mut on, mut base, mut held) = (Vec::new(), Vec::new(), Vec::new(), Vec::new());
     for _ in 0..repeats {
         off.push(once(&scenario, None)?);
         base.push(once(&baseline_scenario, None)?);
+        if compare_held {
+            held.push(once(&held_scenario, None)?);
+        }
         on.push(once(&scenario, Some(&rrd))?);
     }
     // the fastest repeat of each: the least disturbed by the rest of the machine
@@ -108,6 +128,10 @@ pub fn run(repeats: usize, json: bool, solver: &SolverArgs) -> Result<()> {
     let (rtf, sps, non_physics) = best(&off);
     let (rtf_rerun, _, _) = best(&on);
     let (rtf_base, sps_base, _) = best(&base);
+    let held_coupling = compare_held.then(|| {
+        let (rtf_held, _, _) = best(&held);
+        HeldCoupling { real_time_factor: rtf_held, ratio: rtf / rtf_held }
+    });
     let closure = |v: &[Timing]| v.iter().map(|t| t.closure_mm).fold(0.0, f64::max);
     let report = BenchReport {
         scenario: scenario.display_name(),
@@ -117,6 +141,8 @@ pub fn run(repeats: usize, json: bool, solver: &SolverArgs) -> Result<()> {
         engine: physics.engine,
         merge_fixed_links: physics.merge_fixed_links,
         stabilization_iterations: physics.stabilization_iterations,
+        gear_coupling: physics.gear_coupling,
+        impact_substeps: physics.impact_substeps,
         repeats,
         steps_per_second: sps,
         real_time_factor: rtf,
@@ -130,6 +156,7 @@ pub fn run(repeats: usize, json: bool, solver: &SolverArgs) -> Result<()> {
             max_closure_error_mm: closure(&base),
             speedup: rtf / rtf_base,
         },
+        held_coupling,
         targets: Targets {
             real_time_factor_min: 50.0,
             max_closure_error_mm_max: 0.01,
@@ -141,13 +168,15 @@ pub fn run(repeats: usize, json: bool, solver: &SolverArgs) -> Result<()> {
         print_json(&report);
     } else {
         println!(
-            "bench: {} with fuzzy PID, dt = {} ms, {} substeps x {} PGS iterations, {} stabilization, merge_fixed_links = {}, best of {repeats}",
+            "bench: {} with fuzzy PID, dt = {} ms, {} substeps ({} at an impact) x {} PGS iterations, {} stabilization, merge_fixed_links = {}, {:?} gear coupling, best of {repeats}",
             report.scenario,
             report.dt_s * 1e3,
             report.substeps,
+            report.impact_substeps,
             report.pgs_iterations,
             report.stabilization_iterations,
-            report.merge_fixed_links
+            report.merge_fixed_links,
+            report.gear_coupling
         );
         println!("  steps_per_second        {:>10.0}", report.steps_per_second);
         println!("  real_time_factor        {:>10.2}   (target >= 50)", report.real_time_factor);
@@ -166,6 +195,10 @@ pub fn run(repeats: usize, json: bool, solver: &SolverArgs) -> Result<()> {
         println!("    steps_per_second      {:>10.0}", b.steps_per_second);
         println!("    real_time_factor      {:>10.2}   (speed-up {:.3}x)", b.real_time_factor, b.speedup);
         println!("    max_closure_error_mm  {:>10.5}", b.max_closure_error_mm);
+        if let Some(h) = &report.held_coupling {
+            println!("  held gear coupling (the unconverged one), same sitting:");
+            println!("    real_time_factor      {:>10.2}   (this coupling runs at {:.3}x; floor 0.8x)", h.real_time_factor, h.ratio);
+        }
     }
     Ok(())
 }

@@ -126,6 +126,18 @@ pub enum RobustMeasure {
 pub struct SearchPhysics {
     pub substeps: usize,
     pub pgs_iterations: usize,
+    /// The substeps at a gear's impact; by default `substeps` (a coarse search is coarse
+    /// there too).
+    #[serde(default)]
+    pub impact_substeps: Option<usize>,
+}
+
+impl SearchPhysics {
+    /// `physics` with the search's solver.
+    pub fn apply(&self, physics: &mut crate::plant::PhysicsConfig) {
+        (physics.substeps, physics.pgs_iterations) = (self.substeps, self.pgs_iterations);
+        physics.impact_substeps = self.impact_substeps.unwrap_or(self.substeps);
+    }
 }
 
 /// `[tuning]`: what `tune` may change, how it judges, and on what.

@@ -25,6 +25,9 @@ pub trait DeltaPlant: Send {
     fn add_platform_force(&mut self, f: Vector3<f64>);
     /// One physics step with the queued inputs, which are then cleared.
     fn step(&mut self);
+    /// The solver substeps of the steps from now on; an engine without substeps (the
+    /// analytic one, RK4 at the physics step) has nothing to change.
+    fn set_substeps(&mut self, _substeps: usize) {}
     fn platform_position(&self) -> Vector3<f64>;
     /// The largest loop-closure residual (m); None where there are no loops to close.
     fn max_closure_residual_m(&self) -> Option<f64>;
@@ -70,6 +73,10 @@ impl DeltaPlant for RapierDelta {
 
     fn step(&mut self) {
         self.plant.step()
+    }
+
+    fn set_substeps(&mut self, n: usize) {
+        self.plant.set_substeps(n)
     }
 
     fn platform_position(&self) -> Vector3<f64> {

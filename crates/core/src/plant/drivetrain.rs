@@ -79,10 +79,10 @@ impl Arms {
 #[serde(rename_all = "snake_case")]
 pub enum GearCoupling {
     /// The gear's torque at the step's start, held over it.
-    #[default]
     Held,
     /// The contacts in sub-steps of at most `MAX_CONTACT_STEP_S`, with the motors and a
     /// linearized stand-in for the arms; the mechanism takes the mean torque.
+    #[default]
     Multirate,
 }
 

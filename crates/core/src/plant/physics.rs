@@ -58,8 +58,15 @@ pub struct PhysicsConfig {
     /// substep's solve. Measured to change no result on this mechanism (README, "Physics").
     pub stabilization_iterations: usize,
     /// How each gear's contact couples to the mechanism over a step (`plant/drivetrain.rs`):
-    /// `held` (the default) or `multirate` (converges where the play is crossed fast).
+    /// `multirate` (the default: converges where the play is crossed fast) or `held`.
     pub gear_coupling: super::drivetrain::GearCoupling,
+    /// rapier's substeps in a step whose arm torque changed fast (a gear's impact), under
+    /// the multirate coupling with a compliant gear (`plant/impact_substeps.rs`); never
+    /// fewer than `substeps`.
+    pub impact_substeps: usize,
+    /// The change of an arm's torque per second, from one step to the next, above which
+    /// a step takes `impact_substeps` (N m/s).
+    pub impact_torque_rate_nm_per_s: f64,
 }
 
 impl Default for PhysicsConfig {
@@ -77,7 +84,9 @@ impl Default for PhysicsConfig {
             link_colliders: false,
             merge_fixed_links: true,
             stabilization_iterations: 0,
-            gear_coupling: super::drivetrain::GearCoupling::Held,
+            gear_coupling: super::drivetrain::GearCoupling::Multirate,
+            impact_substeps: 16,
+            impact_torque_rate_nm_per_s: 500.0,
         }
     }
 }
@@ -94,6 +103,12 @@ impl PhysicsConfig {
         }
         if self.pgs_iterations == 0 || self.pgs_iterations > 64 {
             return bad("pgs_iterations", format!("{} must be in 1..=64", self.pgs_iterations));
+        }
+        if self.impact_substeps == 0 || self.impact_substeps > 64 {
+            return bad("impact_substeps", format!("{} must be in 1..=64", self.impact_substeps));
+        }
+        if !(self.impact_torque_rate_nm_per_s > 0.0 && self.impact_torque_rate_nm_per_s.is_finite()) {
+            return bad("impact_torque_rate_nm_per_s", format!("{} must be positive and finite", self.impact_torque_rate_nm_per_s));
         }
         if self.stabilization_iterations > 64 {
             return bad("stabilization_iterations", format!("{} must be in 0..=64", self.stabilization_iterations));

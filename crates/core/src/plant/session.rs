@@ -31,6 +31,7 @@ use nalgebra::{Matrix3, Vector3};
 use super::delay::MeasurementDelay;
 use super::delta_plant::DeltaPlant;
 use super::drivetrain::{transmit, Arms, Drivetrain, GearTrain};
+use super::impact_substeps::ImpactSubsteps;
 use super::settings::EncoderLocation;
 use super::true_plant::TruePlant;
 use super::watchdog::Watchdog;
@@ -122,6 +123,8 @@ pub struct PlantSession {
     /// The arms' rates and the torques they were given at the last physics step: the
     /// rest of their acceleration (gravity, rods, friction) is what that step showed.
     last_arms: ([f64; 3], [f64; 3]),
+    /// rapier's substeps per step, raised at the gears' impacts (None: always the same).
+    impact_substeps: Option<ImpactSubsteps>,
     /// Where the encoders sit: before the gear's play (the motor) or after it (the arm).
     encoder_location: EncoderLocation,
     encoders: Vec<Encoder>,
@@ -170,7 +173,8 @@ impl PlantSession {
             }
         });
         let gear_sub_steps = settings.physics.gear_coupling.sub_steps(settings.physics.dt_s);
-        let arm_dynamics = (gear_sub_steps > 1 && !drivetrains.iter().all(Drivetrain::is_rigid)).then(|| {
+        let compliant = !drivetrains.iter().all(Drivetrain::is_rigid);
+        let arm_dynamics = (gear_sub_steps > 1 && compliant).then(|| {
             let rotors = [0, 1, 2].map(|i| truth.rotor_on_arm_kg_m2(i));
             DeltaDynamics::new(&truth.kinematics, &truth.masses, rotors, truth.payload_kg)
         });
@@ -184,6 +188,7 @@ impl PlantSession {
             gear_sub_steps,
             arm_dynamics,
             last_arms: (home_rate, hold),
+            impact_substeps: ImpactSubsteps::of(&settings.physics, compliant),
             encoder_location: s.encoder_location,
             encoders: truth.encoders(s.encoder, s.noise_counts, s.seed, s.encoder_location),
             delay: MeasurementDelay::new(truth.measurement_delay_samples),
@@ -245,6 +250,9 @@ impl PlantSession {
                 }
             };
             let tau = [0, 1, 2].map(|i| self.gear_torque[i] + inputs.load_torque_nm[i]);
+            if let Some(schedule) = &self.impact_substeps {
+                self.plant.set_substeps(schedule.for_step(self.last_arms.1, tau, self.dt_s));
+            }
             self.last_arms = (omega, tau);
             self.plant.set_torques(tau);
             if force != Vector3::zeros() {

@@ -133,7 +133,7 @@ impl Tuning {
         }
         if let Some(sp) = &table.search_physics {
             let mut p = base.physics.clone();
-            (p.substeps, p.pgs_iterations) = (sp.substeps, sp.pgs_iterations);
+            sp.apply(&mut p);
             p.validate().map_err(|(k, r)| bad(format!("tuning.search_physics.{k}"), r))?;
         }
         let c = &table.cost;
@@ -211,7 +211,7 @@ impl Tuning {
             s.sensors.seed = seed;
         }
         if let (true, Some(sp)) = (search, &self.table.search_physics) {
-            (s.physics.substeps, s.physics.pgs_iterations) = (sp.substeps, sp.pgs_iterations);
+            sp.apply(&mut s.physics);
         }
         if let (true, Some(e)) = (search, self.search_engine) {
             s.physics.engine = e;

@@ -207,6 +207,11 @@ impl MechanismPlant {
         self.time_s
     }
 
+    /// rapier's substeps for the steps from now on.
+    pub fn set_substeps(&mut self, substeps: usize) {
+        self.world.integration_parameters.num_solver_iterations = substeps;
+    }
+
     pub fn dt_s(&self) -> f64 {
         self.world.integration_parameters.dt
     }
