@@ -1,16 +1,18 @@
 //! The command line: arguments and the dispatch to one command each. The work is done
 //! by the library (`delta-twin-core`); each command wires its inputs to it and prints.
 
-use clap::{Parser, Subcommand};
+use clap::{CommandFactory, FromArgMatches, Subcommand};
 use std::path::{Path, PathBuf};
+use std::sync::OnceLock;
 
 use crate::bench::BenchCommand;
 use crate::commands::{calibrate, export, fuzzy, kin, model, report, run, sweep, tune, validate};
 use crate::recording::RerunTarget;
+use delta_twin_core::control::Registry;
 use delta_twin_core::plant::{Engine, Formulation, GearCoupling, PhysicsConfig};
 use delta_twin_core::{DeltaModel, Error, Result};
 
-#[derive(Debug, Parser)]
+#[derive(Debug, clap::Parser)]
 #[command(name = "delta-twin", version, about = "Physics digital twin of a Delta cleaning robot (rapier + DC motors + fuzzy PID)")]
 pub struct Cli {
     #[command(subcommand)]
@@ -190,6 +192,31 @@ pub fn scenarios_dir() -> PathBuf {
 
 pub fn default_model() -> PathBuf {
     shipped(delta_twin_core::DEFAULT_MODEL)
+}
+
+/// The controller kinds every command loads scenarios with: set once by `main_with`.
+static REGISTRY: OnceLock<Registry> = OnceLock::new();
+
+pub fn set_registry(registry: Registry) {
+    // a second call keeps the first: one process, one set of kinds
+    let _ = REGISTRY.set(registry);
+}
+
+/// The kinds scenarios may name (the built-in ones unless `main_with` was given others).
+pub fn registry() -> &'static Registry {
+    REGISTRY.get_or_init(Registry::builtin)
+}
+
+/// The process's arguments, the help listing the registry's controller kinds.
+pub fn parse() -> Cli {
+    let kinds = registry().kinds().join(", ");
+    let listing = format!("Controller kinds: {kinds} (a `[controller.NAME]` table or `compare` entry names one)");
+    let command = Cli::command()
+        .after_help(listing.clone())
+        .mut_subcommand("run", |c| c.after_help(listing.clone()))
+        .mut_subcommand("tune", |c| c.after_help(listing.clone()));
+    let matches = command.get_matches();
+    Cli::from_arg_matches(&matches).unwrap_or_else(|e| e.exit())
 }
 
 pub fn run(cli: Cli) -> Result<()> {

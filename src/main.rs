@@ -1,27 +1,6 @@
-//! `delta-twin`: the command line over the `delta-twin-core` library. Each command
-//! parses its arguments, calls the library, and prints or writes what it returns.
-
-mod bench;
-mod cli;
-mod commands;
-mod interrupt;
-mod outputs;
-mod plots;
-mod recording;
-
-use clap::Parser;
-use delta_twin_core::Error;
+//! `delta-twin`: the command line over the `delta-twin-core` library, with the twin's
+//! own controller kinds (`src/lib.rs` runs it; a crate of yours can add kinds).
 
 fn main() {
-    let args = cli::Cli::parse();
-    if let Err(e) = interrupt::install() {
-        eprintln!("warning: Ctrl-C will not stop runs gracefully: {e}");
-    }
-    if let Err(e) = cli::run(args) {
-        eprintln!("error: {e}");
-        std::process::exit(match e {
-            Error::Cancelled(_) => interrupt::exit_code(),
-            e => e.exit_code(),
-        });
-    }
+    delta_twin::main_with(delta_twin::core::control::Registry::builtin());
 }

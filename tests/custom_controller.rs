@@ -17,3 +17,64 @@ fn a_controller_written_outside_the_crate_runs_the_step_and_a_sweep() {
     assert!(text.contains("pd_gravity on 8 plants of robustness_disturbance.toml"), "{text}");
     assert_eq!(text.lines().filter(|l| l.starts_with("  plant ")).count(), 8, "{text}");
 }
+
+/// `examples/custom_cli.rs`: the whole command line with a kind the project does not
+/// ship. Its `--help` lists the kind, and `run`, `sweep` and `tune` load scenarios that
+/// name it.
+#[test]
+fn your_own_command_line_runs_sweeps_and_tunes_your_kind() {
+    let bin = std::path::Path::new(env!("CARGO_BIN_EXE_delta-twin")).parent().unwrap().join("examples/custom_cli");
+    assert!(bin.is_file(), "{} was not built", bin.display());
+    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
+    let dir = tempfile::tempdir().unwrap();
+    let cli = |args: &[&str]| {
+        let o = Command::new(&bin).args(args).current_dir(root).output().unwrap();
+        assert!(o.status.success(), "{args:?}: {}", String::from_utf8_lossy(&o.stderr));
+        String::from_utf8_lossy(&o.stdout).to_string()
+    };
+    assert!(cli(&["--help"]).contains("pd_gravity"));
+    // a shipped file, its controllers replaced by the user's kind
+    let with_pd_gravity = |name: &str, extra: &str| {
+        let text = std::fs::read_to_string(root.join("scenarios").join(name)).unwrap();
+        let mut doc: toml::Table = text.parse().unwrap();
+        doc.insert("model".into(), root.join("models/delta.urdf").to_string_lossy().to_string().into());
+        doc.insert("compare".into(), toml::Value::Array(vec!["pd_gravity".into()]));
+        doc.insert("duration_s".into(), 1.0.into());
+        let gains: toml::Table = "kp_nm_per_rad = 100.0\nkd_nm_s_per_rad = 6.0".parse().unwrap();
+        doc.entry("controller")
+            .or_insert_with(|| toml::Table::new().into())
+            .as_table_mut()
+            .unwrap()
+            .insert("pd_gravity".into(), gains.into());
+        let path = dir.path().join(name);
+        std::fs::write(&path, format!("{}\n{extra}", toml::to_string(&doc).unwrap())).unwrap();
+        path
+    };
+    let step = with_pd_gravity("paper_step.toml", "[tuning]\nsearch_physics = { substeps = 2, pgs_iterations = 1 }\n");
+    let run: serde_json::Value = serde_json::from_str(&cli(&["run", step.to_str().unwrap(), "--json"])).unwrap();
+    assert_eq!(run["results"][0]["controller"], "pd_gravity");
+    assert!(run["results"][0]["physics_axes"]["x"]["rise_time_s"].as_f64().is_some(), "{run}");
+
+    let study = with_pd_gravity("robustness_disturbance.toml", "");
+    let out = dir.path().join("sweep");
+    cli(&["sweep", study.to_str().unwrap(), "--samples", "4", "--jobs", "2", "--out", out.to_str().unwrap(), "--json"]);
+    let samples = std::fs::read_to_string(out.join("samples.csv")).unwrap();
+    assert_eq!(samples.lines().filter(|l| l.split(',').nth(1) == Some("pd_gravity")).count(), 4, "{samples}");
+
+    let tuned = dir.path().join("tune");
+    let tune: serde_json::Value = serde_json::from_str(&cli(&[
+        "tune",
+        step.to_str().unwrap(),
+        "--controller",
+        "pd_gravity",
+        "--budget",
+        "12",
+        "--out",
+        tuned.to_str().unwrap(),
+        "--json",
+    ]))
+    .unwrap();
+    assert_eq!(tune["tune"]["evaluations"], 12, "{tune}");
+    let best = std::fs::read_to_string(tuned.join("best.toml")).unwrap();
+    assert!(best.contains("[controller.pd_gravity]") && best.contains("kp_nm_per_rad"), "{best}");
+}

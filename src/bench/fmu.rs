@@ -143,7 +143,7 @@ pub fn measure(repeats: usize, library: Option<PathBuf>) -> Result<FmuBench> {
     })?;
     let fmi = Fmi::load(&library)?;
     let path = crate::cli::default_scenario();
-    let scenario = Scenario::load(&path)?;
+    let scenario = Scenario::load_with(&path, crate::cli::registry())?;
     let model = delta_twin_core::DeltaModel::load(&scenario.model_path())?;
     let settings = scenario.plant_settings();
     let dir = tempfile::tempdir().map_err(|e| Error::Runtime(format!("bench fmu: temporary folder: {e}")))?;

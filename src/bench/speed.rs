@@ -95,7 +95,7 @@ pub fn run(repeats: usize, json: bool, solver: &SolverArgs) -> Result<()> {
     if repeats == 0 {
         return Err(Error::Input("--repeats must be at least 1".into()));
     }
-    let mut scenario = Scenario::load(&default_scenario())?;
+    let mut scenario = Scenario::load_with(&default_scenario(), crate::cli::registry())?;
     scenario.compare = vec!["fuzzy_pid".into()];
     scenario.physics = solver.physics()?;
     let physics = &scenario.physics;

@@ -32,7 +32,7 @@ pub struct CalibrateArgs {
 }
 
 pub fn run(args: CalibrateArgs) -> Result<()> {
-    let file = ScenarioFile::load(&args.file)?;
+    let file = ScenarioFile::load_with(&args.file, crate::cli::registry())?;
     let mut s = file.scenario.clone();
     let model = delta_twin_core::sim::prepare(&mut s).map_err(|e| file.located(e))?;
     let Some(c) = s.calibration.clone() else {

@@ -34,7 +34,7 @@ pub struct FmuArgs {
 pub fn run(target: ExportTarget) -> Result<()> {
     let ExportTarget::Fmu(args) = target;
     let path = args.scenario.clone().unwrap_or_else(crate::cli::default_scenario);
-    let scenario = Scenario::load(&path)?;
+    let scenario = Scenario::load_with(&path, crate::cli::registry())?;
     let model = scenario.load_model()?;
     delta_twin_core::sim::check_plant(&model, &scenario)?;
     crate::outputs::atomic::check_destination(&args.out)?;

@@ -21,7 +21,7 @@ fn scenario_file(name: &str) -> PathBuf {
 }
 
 fn load(name: &str) -> Result<Scenario> {
-    Scenario::load(&scenario_file(name))
+    Scenario::load_with(&scenario_file(name), crate::cli::registry())
 }
 
 fn frames<'a>(runs: &'a Runs, controller: &str) -> &'a [Frame] {
@@ -197,7 +197,7 @@ pub fn run(out: Option<PathBuf>, json: bool, studies: &super::results::StudyArgs
 /// `tuned/<controller>/best.toml` (the default output of `tune`).
 fn tuned_section(tuned: &std::path::Path) -> Result<String> {
     use delta_twin_core::study::comparison::{comparison_markdown, shipped_and_tuned, tuned_in};
-    let found = tuned_in(tuned);
+    let found = tuned_in(tuned, crate::cli::registry());
     let mut s = String::from("\n## Tuned at equal budget\n\n");
     if found.is_empty() {
         let _ = writeln!(s, "No tuned controllers in `{}`: run `delta-twin tune scenarios/tune_paper.toml --controller pid` and `--controller fuzzy_pid` (same cost, same budget) to add them here.", tuned.display());
@@ -208,7 +208,7 @@ fn tuned_section(tuned: &std::path::Path) -> Result<String> {
         v["budget"].as_u64()
     };
     let label = |k: &str| format!("{k} (tuned, {} evaluations)", budget(k).map_or("?".into(), |b| b.to_string()));
-    let rows = shipped_and_tuned(&scenarios_dir(), &found, None, &label)?;
+    let rows = shipped_and_tuned(&scenarios_dir(), &found, None, &label, crate::cli::registry())?;
     let table = comparison_markdown(&rows, found.iter().filter_map(|(k, _)| budget(k)).max().unwrap_or(0) as usize);
     // the table's own title is this section's
     s.push_str(table.split_once("\n\n").map_or(table.as_str(), |(_, rest)| rest));

@@ -47,7 +47,7 @@ impl Setup {
 }
 
 fn load(name: &str) -> Result<Scenario> {
-    Scenario::load(&default_scenario().with_file_name(name))
+    Scenario::load_with(&default_scenario().with_file_name(name), crate::cli::registry())
 }
 
 fn worst(m: &RunMetrics, pick: fn(&AxisMetrics) -> Option<f64>) -> Option<f64> {

@@ -203,7 +203,7 @@ pub fn run(args: RunArgs) -> Result<()> {
         check_output("--rerun", p, &path)?;
     }
     let progress = !args.json && std::io::stderr().is_terminal();
-    let scenario = Scenario::load(&path)?;
+    let scenario = Scenario::load_with(&path, crate::cli::registry())?;
     let csv = args.csv.clone().or_else(|| scenario.outputs.csv.clone());
     let runs = execute_scenario(scenario, &RunOptions { progress, rerun: target.clone(), csv: csv.clone(), keep_frames: false })?;
     if let (Some(c), false) = (&csv, args.json) {

@@ -165,7 +165,7 @@ fn interrupted(partial: bool) -> Result<()> {
 pub fn run(args: SweepArgs) -> Result<()> {
     if let Some(SweepCommand::Merge { dir, json }) = args.command {
         let (spec, outcome) = sweep::read_shards(&dir)?;
-        let study = Study::load(&spec.file)?;
+        let study = Study::load_with(&spec.file, crate::cli::registry())?;
         let written = outputs::write_all(&study, &spec, &outcome, &dir)?;
         print(&written.summary, &dir, &written.files, None, json);
         return Ok(());
@@ -174,7 +174,7 @@ pub fn run(args: SweepArgs) -> Result<()> {
     if args.samples == 0 {
         return Err(Error::Input("--samples must be at least 1".into()));
     }
-    let mut study = Study::load(&file)?;
+    let mut study = Study::load_with(&file, crate::cli::registry())?;
     if let Some(e) = args.engine {
         study.scenario.physics.engine = e;
     }

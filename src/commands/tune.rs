@@ -51,7 +51,7 @@ pub fn run(args: TuneArgs) -> Result<()> {
         return Err(Error::Input("--budget must be at least 1 evaluation".into()));
     }
     let jobs = args.jobs.unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get())).max(1);
-    let mut t = Tuning::load(&args.file, &args.controller, args.robust, args.seed)?;
+    let mut t = Tuning::load_with(&args.file, &args.controller, args.robust, args.seed, crate::cli::registry())?;
     tune::check_budget(args.budget, t.space.params.len())?;
     t.search_engine = args.engine;
     t.cancel = crate::interrupt::token().clone();
@@ -119,10 +119,11 @@ pub fn run(args: TuneArgs) -> Result<()> {
     // the robustness study's pass rate over 40 of its plants (not the tune's M)
     let robust = args.robust.map(|_| (ROBUST_TABLE_SAMPLES, args.seed));
     // this tune's own best.toml wherever --out put it, beside the other kinds tuned next to it
-    let mut tuned = out.parent().map(outputs::tuned_in).unwrap_or_default();
+    let mut tuned = out.parent().map(|root| outputs::tuned_in(root, crate::cli::registry())).unwrap_or_default();
     tuned.retain(|(name, dir)| *name != args.controller && !same_file(dir, &out));
     tuned.push((args.controller.clone(), out.clone()));
-    let rows: Vec<Row> = outputs::shipped_and_tuned(&crate::cli::scenarios_dir(), &tuned, robust, &|k| format!("{k} (tuned)"))?;
+    let rows: Vec<Row> =
+        outputs::shipped_and_tuned(&crate::cli::scenarios_dir(), &tuned, robust, &|k| format!("{k} (tuned)"), crate::cli::registry())?;
     tune_files::write(&out, "comparison.md", &outputs::comparison_markdown(&rows, args.budget), &mut files)?;
     let report = TuneReport {
         controller: &args.controller,

@@ -122,6 +122,11 @@ impl ControllerSpec {
     }
 }
 
+/// The tail of an unknown-kind message: where kinds come from.
+const HOW_TO_ADD: &str = "; these are the kinds of this registry: a kind of your own joins it by \
+`Registry::builtin().with(ControllerSpec::of::<YourConfig>())`, and `delta_twin::main_with(registry)` \
+gives it to every command (docs/controllers.md, \"Your own controller\")";
+
 /// The kinds a scenario may use.
 #[derive(Clone)]
 pub struct Registry(Arc<Vec<ControllerSpec>>);
@@ -180,10 +185,10 @@ impl Registry {
         };
         let Some(spec) = self.get(kind) else {
             return Err(match tables.get(name).is_some_and(|t| t.contains_key("kind")) {
-                true => (format!("controller.{name}.kind"), format!("unknown controller kind `{kind}` (known: {known})")),
+                true => (format!("controller.{name}.kind"), format!("unknown controller kind `{kind}` (known: {known}){HOW_TO_ADD}")),
                 false => (
                     "compare".into(),
-                    format!("`{name}` is neither a controller kind ({known}) nor a [controller.{name}] table with a `kind`"),
+                    format!("`{name}` is neither a controller kind ({known}) nor a [controller.{name}] table with a `kind`{HOW_TO_ADD}"),
                 ),
             });
         };

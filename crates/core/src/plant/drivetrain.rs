@@ -16,15 +16,7 @@
 //! The motor sides are integrated here, in step with the mechanism ([`transmit`]), in
 //! one of two couplings (`[physics] gear_coupling`, [`GearCoupling`]):
 //!
-//! - **held** (the default): each physics step takes the arm's angle and rate at its
-//!   start, holds the coupling torque over the step on the arm (as every mechanism input
-//!   is held), and advances the motor side and its motor by one semi-implicit
-//!   (symplectic) Euler step. At the default 1 ms and the locked gear's 178 rad/s,
-//!   `validate`'s ring-down measures 28.52 Hz against √(k/J)/2π = 28.35 Hz (0.6 %; the
-//!   undamped step's own error is (ωh)²/24 = 0.13 %, the damper taken at the step's
-//!   start adds the rest). Where a saturated move crosses the play fast it is not
-//!   converged: the paper step overshoots 12.82 mm at 1 ms against 11.54 mm at 0.05 ms.
-//! - **multirate**: the physics step is cut into sub-steps of at most
+//! - **multirate** (the default): the physics step is cut into sub-steps of at most
 //!   [`MAX_CONTACT_STEP_S`] (20 at 1 ms), in which the three motor sides, their motors
 //!   (so the back-EMF follows a bounce) and a stand-in for the arms advance together by
 //!   symplectic Euler. The stand-in is the arms' own dynamics linearized over the step:
@@ -33,10 +25,16 @@
 //!   rods, friction, loads) as the last step showed it. The mechanism takes each gear's
 //!   mean coupling torque over its step: the impulse the contact passed. This is
 //!   multirate integration of a stiff subsystem inside a slow one (C. W. Gear and
-//!   D. R. Wells, "Multirate linear multistep methods", BIT 24(4), 1984). Its figures
-//!   converge as the step or rapier's substeps shrink, which the held coupling's do
-//!   not; on rapier the substep size is then the limit (docs/drivetrain.md,
-//!   "Convergence").
+//!   D. R. Wells, "Multirate linear multistep methods", BIT 24(4), 1984). With rapier's
+//!   substeps raised at the impacts (`plant/impact_substeps.rs`) the paper step at 1 ms
+//!   is within 1.1 % of a 0.05 ms step, and `validate`'s locked ring-down within 0.02 %
+//!   of √(k/J) (docs/drivetrain.md, "Convergence").
+//! - **held**: each physics step takes the arm's angle and rate at its start, holds the
+//!   coupling torque over the step on the arm (as every mechanism input is held), and
+//!   advances the motor side and its motor by one semi-implicit (symplectic) Euler step.
+//!   The ring-down then measures 28.52 Hz against √(k/J)/2π = 28.35 Hz (0.6 %), and
+//!   where a saturated move crosses the play fast it is not converged: the paper step
+//!   overshoots 12.82 mm at 1 ms against 11.54 mm at 0.05 ms. It is kept to compare with.
 //!
 //! Held is the multirate loop with one sub-step, so one piece of code serves both. The
 //! same block serves rapier and the analytic engine. Real bodies and a limited joint in

@@ -756,7 +756,7 @@ impl ExperimentErrors {
 /// Loads `[calibration.study] experiments` (relative to the scenario file).
 pub fn load_experiments(s: &Scenario, c: &CalibrationSection) -> Result<Vec<Scenario>> {
     let dir = s.source.parent().unwrap_or(std::path::Path::new("."));
-    c.study.experiments.iter().map(|f| Scenario::load(&dir.join(f))).collect()
+    c.study.experiments.iter().map(|f| Scenario::load_with(&dir.join(f), &s.registry)).collect()
 }
 
 /// Checks `[calibration.study]`; (key, reason).

@@ -9,6 +9,7 @@ use std::path::{Path, PathBuf};
 
 use super::tune::{Evaluation, Finalist, Tuning};
 use crate::config::Scenario;
+use crate::control::Registry;
 use crate::error::{Error, Result};
 use crate::model::DeltaModel;
 use crate::sim::metrics::RunMetrics;
@@ -53,7 +54,14 @@ fn worst(m: &Option<RunMetrics>, get: fn(&crate::sim::metrics::AxisMetrics) -> O
 
 /// Runs a configuration (the shipped files' controller sections overlaid with `tuned`)
 /// on the paper's three experiments, the files found in `scenarios`.
-pub fn row(scenarios: &Path, label: &str, kind: &str, overlay: Option<&toml::Table>, robust: Option<(usize, u64)>) -> Result<Row> {
+pub fn row(
+    scenarios: &Path,
+    label: &str,
+    kind: &str,
+    overlay: Option<&toml::Table>,
+    robust: Option<(usize, u64)>,
+    registry: &Registry,
+) -> Result<Row> {
     let dir = scenarios;
     let load = |name: &str| -> Result<Scenario> {
         let path = dir.join(name);
@@ -62,7 +70,7 @@ pub fn row(scenarios: &Path, label: &str, kind: &str, overlay: Option<&toml::Tab
         if let Some(o) = overlay {
             merge(&mut doc, o);
         }
-        let mut s = Scenario::parse(&toml::to_string(&doc).map_err(|e| Error::Runtime(e.to_string()))?, &path)?;
+        let mut s = Scenario::parse_with(&toml::to_string(&doc).map_err(|e| Error::Runtime(e.to_string()))?, &path, registry)?;
         s.compare = vec![kind.to_string()];
         Ok(s)
     };
@@ -163,30 +171,30 @@ pub fn read_best(dir: &Path) -> Option<toml::Table> {
     Some(toml::Table::from_iter([("controller".to_string(), controller)]))
 }
 
-/// The tunes `tune` left beside each other, as (kind, folder): each built-in kind whose
-/// `root/<kind>/best.toml` exists (the default output of `tune`).
-pub fn tuned_in(root: &Path) -> Vec<(String, PathBuf)> {
-    let kinds = crate::control::Registry::builtin().kinds();
+/// The tunes `tune` left beside each other, as (kind, folder): each of `registry`'s
+/// kinds whose `root/<kind>/best.toml` exists (the default output of `tune`).
+pub fn tuned_in(root: &Path, registry: &Registry) -> Vec<(String, PathBuf)> {
+    let kinds = registry.kinds();
     kinds.iter().map(|k| (k.to_string(), root.join(k))).filter(|(_, dir)| read_best(dir).is_some()).collect()
 }
 
 /// The shipped configuration of every built-in kind, then each tuned controller of
 /// `tuned` (name, folder holding its best.toml; labelled by `tuned_label`), on the
-/// paper's experiments.
+/// paper's experiments; `registry` holds the tuned kinds.
 pub fn shipped_and_tuned(
     scenarios: &Path,
     tuned: &[(String, PathBuf)],
     robust: Option<(usize, u64)>,
     tuned_label: &dyn Fn(&str) -> String,
+    registry: &Registry,
 ) -> Result<Vec<Row>> {
-    let kinds = crate::control::Registry::builtin().kinds();
     let mut rows = Vec::new();
-    for kind in &kinds {
-        rows.push(row(scenarios, &format!("{kind} (shipped)"), kind, None, robust)?);
+    for kind in &Registry::builtin().kinds() {
+        rows.push(row(scenarios, &format!("{kind} (shipped)"), kind, None, robust, registry)?);
     }
     for (name, dir) in tuned {
         if let Some(best) = read_best(dir) {
-            rows.push(row(scenarios, &tuned_label(name), name, Some(&best), robust)?);
+            rows.push(row(scenarios, &tuned_label(name), name, Some(&best), robust, registry)?);
         }
     }
     Ok(rows)

@@ -120,14 +120,24 @@ pub struct Tuning {
 }
 
 impl Tuning {
+    /// The tune of `controller` that `path`'s `[tuning]` describes, with the built-in kinds.
     pub fn load(path: &Path, controller: &str, robust: Option<usize>, seed: u64) -> Result<Self> {
-        let file = ScenarioFile::load(path)?;
+        Self::load_with(path, controller, robust, seed, &crate::control::Registry::builtin())
+    }
+
+    /// The same, with `registry`'s kinds (yours among them).
+    pub fn load_with(path: &Path, controller: &str, robust: Option<usize>, seed: u64, registry: &crate::control::Registry) -> Result<Self> {
+        let file = ScenarioFile::load_with(path, registry)?;
         let base = file.scenario.clone();
         let bad = |key: String, reason: String| file.bad(key, reason);
         let table =
             base.tuning.clone().ok_or_else(|| bad("tuning".into(), "`tune` needs a [tuning] table (see README, \"Tuning\")".into()))?;
-        let space = Space::new(controller, &base, table.controllers.get(controller))
-            .map_err(|(k, r)| bad(if k.starts_with("controller.") || k == "compare" { k } else { format!("tuning.{k}") }, r))?;
+        let space = Space::new(controller, &base, table.controllers.get(controller)).map_err(|(k, r)| match k.as_str() {
+            // the name came from the command line, not from the file's `compare`
+            "compare" => Error::Input(format!("--controller {controller}: {r}")),
+            k if k.starts_with("controller.") => bad(k.to_string(), r),
+            k => bad(format!("tuning.{k}"), r),
+        })?;
         if table.finalists == 0 {
             return Err(bad("tuning.finalists".into(), "must be at least 1".into()));
         }
@@ -159,7 +169,7 @@ impl Tuning {
         };
         let mut scenarios = Vec::new();
         for f in &files {
-            let mut s = Scenario::load(f)?;
+            let mut s = Scenario::load_with(f, registry)?;
             prepare(&mut s)?;
             s.compare = vec![controller.to_string()];
             scenarios.push(s);
@@ -253,7 +263,7 @@ impl Tuning {
     /// The metrics `best.toml` (`tuned_document`, written at `path`) replays to: its own
     /// scenario at its own physics, on the nominal plant.
     pub fn tuned_metrics(&self, document: &str, path: &Path) -> Result<Option<crate::sim::metrics::RunMetrics>> {
-        let mut s = Scenario::parse(document, path)?;
+        let mut s = Scenario::parse_with(document, path, &self.base.registry)?;
         let model = prepare(&mut s)?;
         let r = Runner::new(&model, &s).cancelled_by(&self.cancel).run_controller(&self.controller, Vec::new())?;
         Ok(r.aborted.is_none().then_some(r.metrics))

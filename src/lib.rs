@@ -1,0 +1,55 @@
+//! The `delta-twin` command line as a library: [`main_with`] runs the whole command
+//! line (`run`, `sweep`, `tune`, `report`, `calibrate`, `export fmu`, …) with a given
+//! controller [`Registry`], so a crate of your own makes its own `delta-twin` with its
+//! controller kinds in a few lines:
+//!
+//! ```no_run
+//! use delta_twin::core::control::{ControllerSpec, Registry};
+//! # use delta_twin::core::control::{BuildContext, Controller, ControllerConfig, Tunable};
+//! # #[derive(serde::Deserialize)]
+//! # struct MyConfig {}
+//! # impl ControllerConfig for MyConfig {
+//! #     const KIND: &'static str = "mine";
+//! #     const SUMMARY: &'static str = "mine";
+//! #     const TUNABLES: &'static [Tunable] = &[];
+//! #     fn check(&self) -> Result<(), (String, String)> { Ok(()) }
+//! #     fn build(self, _: &BuildContext<'_>) -> Result<Box<dyn Controller>, (String, String)> { unimplemented!() }
+//! # }
+//! fn main() {
+//!     delta_twin::main_with(Registry::builtin().with(ControllerSpec::of::<MyConfig>()));
+//! }
+//! ```
+//!
+//! `examples/custom_cli.rs` is a whole one. The work is done by the core library
+//! (re-exported as [`core`]); each command wires its inputs to it and prints.
+
+mod bench;
+mod cli;
+mod commands;
+mod interrupt;
+mod outputs;
+mod plots;
+mod recording;
+
+pub use delta_twin_core as core;
+use delta_twin_core::control::Registry;
+use delta_twin_core::Error;
+
+/// Parses the process's arguments and runs the command with `registry`'s controller
+/// kinds, then exits with the command's code (0 ok, 2 bad input, 1 run-time failure,
+/// 130 interrupted).
+pub fn main_with(registry: Registry) -> ! {
+    cli::set_registry(registry);
+    let args = cli::parse();
+    if let Err(e) = interrupt::install() {
+        eprintln!("warning: Ctrl-C will not stop runs gracefully: {e}");
+    }
+    if let Err(e) = cli::run(args) {
+        eprintln!("error: {e}");
+        std::process::exit(match e {
+            Error::Cancelled(_) => interrupt::exit_code(),
+            e => e.exit_code(),
+        });
+    }
+    std::process::exit(0)
+}
