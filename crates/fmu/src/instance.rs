@@ -221,6 +221,9 @@ impl FmuInstance {
         v.put_three([Theta1, Theta2, Theta3], o.theta_encoder_rad.map(f64::to_degrees));
         v.put_three([ThetaIdeal1, ThetaIdeal2, ThetaIdeal3], o.theta_rad.map(f64::to_degrees));
         v.put_three([MotorTheta1, MotorTheta2, MotorTheta3], o.motor_theta_rad.map(f64::to_degrees));
+        let degrees = |r: Option<[f64; 3]>| r.map_or([f64::NAN; 3], |r| r.map(f64::to_degrees));
+        v.put_three([MotorEncoder1, MotorEncoder2, MotorEncoder3], degrees(o.encoders.motor));
+        v.put_three([ArmEncoder1, ArmEncoder2, ArmEncoder3], degrees(o.encoders.arm));
         v.put_three([Omega1, Omega2, Omega3], o.omega_rad_s.map(f64::to_degrees));
         v.put_three([Current1, Current2, Current3], o.motor.map(|m| m.current_a));
         v.put_three([Torque1, Torque2, Torque3], o.motor.map(|m| m.joint_torque_nm));

@@ -14,6 +14,7 @@ use serde::{Deserialize, Serialize};
 use crate::control::FeedforwardModel;
 use crate::kinematics::DeltaDynamics;
 use crate::model::DeltaModel;
+use crate::plant::{EncoderLocation, EncoderReadings, SensorSettings};
 use crate::signals::{JointTargets, ReferenceSample};
 
 /// Named signals at most per controller (the CSV's and Rerun's columns).
@@ -23,8 +24,16 @@ pub const MAX_SIGNALS: usize = 24;
 pub struct ControlInput<'a> {
     pub t_s: f64,
     pub dt_s: f64,
-    /// The encoders' reading: what the machine's sensors say, nothing truer.
+    /// The position loop's encoders' reading (`[sensors] encoder_location`): what the
+    /// machine's sensors say, nothing truer.
     pub theta_rad: [f64; 3],
+    /// Every fitted encoder's reading by where it sits (`[sensors] encoders`): the motor
+    /// encoder before the gear's play, the arm encoder after it. `theta_rad` is one of them.
+    pub encoders: EncoderReadings,
+    /// What the drives report of the last control period: the voltage they applied
+    /// (after the shared feedforward and their limits), their measured current, and
+    /// whether their current limit acted. Zero current and no limit at the first sample.
+    pub drive: DriveReport,
     /// The backward difference of the reading over the last sample (rad/s; 0 at the
     /// first sample): filter it as your law needs.
     pub theta_rate_rad_s: [f64; 3],
@@ -36,6 +45,18 @@ pub struct ControlInput<'a> {
     /// The nominal model and the payload the controller is told of.
     pub model: &'a DeltaModel,
     pub known_payload_kg: f64,
+}
+
+/// What a servo drive reports of the last control period, per joint.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct DriveReport {
+    /// The terminal voltage applied (V): the command plus the shared feedforward, after
+    /// the supply's and the current limit's clamps.
+    pub voltage_v: [f64; 3],
+    /// The measured motor current (A).
+    pub current_a: [f64; 3],
+    /// Whether the drive's current limit (peak or the i²t budget) cut the voltage.
+    pub current_limited: [bool; 3],
 }
 
 /// What a controller commands for the next control period.
@@ -54,6 +75,53 @@ impl ControlOutput {
     pub fn new(voltage: [f64; 3], saturated: [bool; 3]) -> Self {
         ControlOutput { voltage, saturated, signals: [f64::NAN; MAX_SIGNALS] }
     }
+}
+
+/// The encoders a controller is built against (from the scenario's `[sensors]` and the
+/// nominal model's datasheets).
+#[derive(Debug, Clone, PartialEq)]
+pub struct EncoderSetup {
+    /// Where the encoders that `ControlInput::theta_rad` reads sit.
+    pub read: EncoderLocation,
+    /// Every fitted encoder, `read` first.
+    pub fitted: Vec<EncoderLocation>,
+    /// One count of the motor's and of the arm's encoder, at the arm (rad; infinite
+    /// where the model has no such encoder).
+    pub motor_rad_per_count: [f64; 3],
+    pub arm_rad_per_count: [f64; 3],
+}
+
+impl EncoderSetup {
+    pub fn new(model: &DeltaModel, read: EncoderLocation, fitted: Vec<EncoderLocation>) -> Self {
+        let actuators = &model.mechanism.actuators;
+        EncoderSetup {
+            read,
+            fitted,
+            motor_rad_per_count: EncoderLocation::Motor.rad_per_count(actuators),
+            arm_rad_per_count: EncoderLocation::Arm.rad_per_count(actuators),
+        }
+    }
+
+    /// The setup of a scenario's `[sensors]`.
+    pub fn of(model: &DeltaModel, sensors: &SensorSettings) -> Self {
+        Self::new(model, sensors.encoder_location, sensors.fitted())
+    }
+
+    pub fn has(&self, location: EncoderLocation) -> bool {
+        self.fitted.contains(&location)
+    }
+}
+
+/// The nominal gear of one joint, from the catalogue (the URDF): what a controller may
+/// compensate.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct NominalGear {
+    /// The whole play (rad at the output).
+    pub backlash_rad: f64,
+    pub stiffness_nm_per_rad: f64,
+    pub damping_nm_s_per_rad: f64,
+    /// The motor side's inertia at the output, (J_m + J_g)·N² (kg m²).
+    pub motor_side_inertia_kg_m2: f64,
 }
 
 /// The machine at rest at home, where every run starts: for a bumpless start.
@@ -93,6 +161,8 @@ pub struct BuildContext<'a> {
     pub mode: LoopMode,
     /// The shared feedforward the loop adds (`control.feedforward`).
     pub feedforward: FeedforwardModel,
+    /// The encoders fitted and the one the position loop reads.
+    pub encoders: EncoderSetup,
 }
 
 impl BuildContext<'_> {
@@ -114,6 +184,17 @@ impl BuildContext<'_> {
             true => Err((key.into(), format!("{hz} Hz is above {share} the control rate's Nyquist frequency ({nyquist_hz} Hz)"))),
             false => Ok(()),
         }
+    }
+
+    /// Joint `i`'s nominal gear; None where the URDF's gear is rigid.
+    pub fn gear(&self, i: usize) -> Option<NominalGear> {
+        let a = &self.model.mechanism.actuators[i];
+        a.gearhead.compliance.map(|g| NominalGear {
+            backlash_rad: g.backlash_rad,
+            stiffness_nm_per_rad: g.stiffness_nm_per_rad,
+            damping_nm_s_per_rad: g.damping_nm_s_per_rad,
+            motor_side_inertia_kg_m2: a.reflected_inertia_kg_m2(),
+        })
     }
 
     /// The drives' supply: the voltage a command is clamped to (the lowest of the three).

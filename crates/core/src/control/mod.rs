@@ -17,7 +17,9 @@ mod torque_feedforward;
 
 pub use adrc::{Adrc, AdrcConfig};
 pub use computed_torque::{ComputedTorque, ComputedTorqueConfig, InnerModel};
-pub use controller::{BuildContext, ControlInput, ControlOutput, Controller, LoopMode, RestState, MAX_SIGNALS};
+pub use controller::{
+    BuildContext, ControlInput, ControlOutput, Controller, DriveReport, EncoderSetup, LoopMode, NominalGear, RestState, MAX_SIGNALS,
+};
 pub use decentralized::{ChannelLaw, Decentralized, GAIN_SIGNALS};
 pub use feedforward::VoltageFeedforward;
 pub use fuzzy_pid::{FuzzyPid, FuzzyPidConfig};

@@ -177,7 +177,11 @@ impl Runtime {
         params: &FmuParameters,
     ) -> Result<PlantSession, String> {
         let bad = |(k, r): (String, String)| format!("parameter {k}: {r}");
-        let settings = params.apply(baked).map_err(bad)?;
+        let mut settings = params.apply(baked).map_err(bad)?;
+        // both encoders where the machine has both: a master reads either
+        if model.mechanism.actuators.iter().all(|a| a.arm_encoder.is_some()) {
+            settings.sensors.encoders = vec![EncoderLocation::Motor, EncoderLocation::Arm];
+        }
         // the FK outputs read the calibration, whose offsets are in its own encoders' counts
         if let Some(c) = calibrated_for.filter(|c| *c != settings.sensors.encoder_location) {
             return Err(format!(

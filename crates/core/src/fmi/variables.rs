@@ -120,6 +120,14 @@ variables! {
     StaticFrictionScale = "static_friction_scale" Real Parameter start 1.0 unit "": "Scale on the shoulders' static (breakaway) friction";
     IdealDrivetrain = "ideal_drivetrain" Boolean Parameter start 0 unit "": "A rigid, play-free gear and smoothed Coulomb friction instead of the catalogue drivetrain";
     ArmEncoders = "arm_encoders" Boolean Parameter start 0 unit "": "theta1..3_deg read the arm-side absolute encoders (after the play) instead of the motor encoders";
+
+    // both encoders of a dual-feedback drive (appended, so every earlier value reference stands)
+    MotorEncoder1 = "motor_encoder1_deg" Real Output start 0.0 unit "deg": "The motor-side encoder's reading of shoulder 1 (before the play, at the output): quantized, noisy, offset and delayed; theta1_deg when arm_encoders is off";
+    MotorEncoder2 = "motor_encoder2_deg" Real Output start 0.0 unit "deg": "The motor-side encoder's reading of shoulder 2";
+    MotorEncoder3 = "motor_encoder3_deg" Real Output start 0.0 unit "deg": "The motor-side encoder's reading of shoulder 3";
+    ArmEncoder1 = "arm_encoder1_deg" Real Output start 0.0 unit "deg": "The arm-side encoder's reading of shoulder 1 (after the play); theta1_deg when arm_encoders is on; NaN where the URDF has no arm encoder";
+    ArmEncoder2 = "arm_encoder2_deg" Real Output start 0.0 unit "deg": "The arm-side encoder's reading of shoulder 2";
+    ArmEncoder3 = "arm_encoder3_deg" Real Output start 0.0 unit "deg": "The arm-side encoder's reading of shoulder 3";
 }
 
 /// The units the table uses, as FMI 2.0 `<Unit>`s: name, factor to SI, and the SI

@@ -28,16 +28,14 @@
 
 use nalgebra::{Matrix3, Vector3};
 
-use super::delay::MeasurementDelay;
 use super::delta_plant::DeltaPlant;
 use super::drivetrain::{transmit, Arms, Drivetrain, GearTrain};
+use super::encoder_bank::{EncoderBank, EncoderReadings};
 use super::impact_substeps::ImpactSubsteps;
-use super::settings::EncoderLocation;
 use super::true_plant::TruePlant;
 use super::watchdog::Watchdog;
 use crate::kinematics::{statics, DeltaDynamics, DeltaKinematics};
 use crate::model::DeltaModel;
-use crate::plant::Encoder;
 pub use crate::plant::PlantSettings;
 use crate::plant::{DcMotor, MotorOutput};
 
@@ -85,8 +83,11 @@ pub enum StepError {
 #[derive(Debug, Clone)]
 pub struct PlantOutputs {
     pub t_s: f64,
-    /// The encoders' reading (quantized, noisy, offset and delayed as the plant says).
+    /// The reading of the encoders the position loop reads (`[sensors]
+    /// encoder_location`; quantized, noisy, offset and delayed as the plant says).
     pub theta_encoder_rad: [f64; 3],
+    /// Every fitted encoder's reading, by where it sits.
+    pub encoders: EncoderReadings,
     /// The physics' exact shoulder (arm) angles.
     pub theta_rad: [f64; 3],
     /// The motor sides' exact angles at the output (θ convention): the arm's through a
@@ -125,10 +126,9 @@ pub struct PlantSession {
     last_arms: ([f64; 3], [f64; 3]),
     /// rapier's substeps per step, raised at the gears' impacts (None: always the same).
     impact_substeps: Option<ImpactSubsteps>,
-    /// Where the encoders sit: before the gear's play (the motor) or after it (the arm).
-    encoder_location: EncoderLocation,
-    encoders: Vec<Encoder>,
-    delay: MeasurementDelay,
+    /// The fitted encoders, the set the loop reads first.
+    encoders: EncoderBank,
+    readings: EncoderReadings,
     watchdog: Watchdog,
     dt_s: f64,
     motor: [MotorOutput; 3],
@@ -189,9 +189,8 @@ impl PlantSession {
             arm_dynamics,
             last_arms: (home_rate, hold),
             impact_substeps: ImpactSubsteps::of(&settings.physics, compliant),
-            encoder_location: s.encoder_location,
-            encoders: truth.encoders(s.encoder, s.noise_counts, s.seed, s.encoder_location),
-            delay: MeasurementDelay::new(truth.measurement_delay_samples),
+            encoders: EncoderBank::new(&truth, s),
+            readings: EncoderReadings::default(),
             watchdog: Watchdog::new(model, settings.max_closure_mm * 1e-3),
             dt_s: settings.physics.dt_s,
             motor: [MotorOutput::default(); 3],
@@ -273,12 +272,8 @@ impl PlantSession {
         self.theta = self.plant.theta();
         self.omega = self.plant.theta_rate();
         self.motor_theta = [0, 1, 2].map(|i| self.drivetrains[i].motor_theta(self.theta[i]));
-        let sensed = [0, 1, 2].map(|i| match self.encoder_location {
-            EncoderLocation::Motor => self.drivetrains[i].motor_reading(self.theta[i]),
-            EncoderLocation::Arm => self.theta[i],
-        });
-        let now = [0, 1, 2].map(|i| self.encoders[i].measure(sensed[i]));
-        self.measured = self.delay.push(now);
+        self.readings = self.encoders.sample(self.theta, &self.drivetrains);
+        self.measured = self.readings.at(self.encoders.read()).expect("the read encoder is fitted");
         if self.measured.iter().zip(&self.measured_fk.0).any(|(a, b)| a.to_bits() != b.to_bits()) {
             let kin = &self.kinematics;
             let fk = kin.fk(&self.measured).map(|p| kin.base_to_work(p)).unwrap_or(Vector3::repeat(f64::NAN));
@@ -300,6 +295,7 @@ impl PlantSession {
         PlantOutputs {
             t_s: self.plant.time_s(),
             theta_encoder_rad: self.measured,
+            encoders: self.readings,
             theta_rad: self.theta,
             motor_theta_rad: self.motor_theta,
             omega_rad_s: self.omega,

@@ -18,9 +18,22 @@ pub struct SensorSettings {
     /// A whole number, or a hex string "0x…" for seeds of 2^63 and above (`plant::seed`).
     #[serde(with = "super::seed")]
     pub seed: u64,
-    /// Where the controller's encoders sit: on the motor shaft, before the gear's play
-    /// (the HEDL 5540 of the URDF), or on the arm, after it (the URDF's `<arm_encoder>`).
+    /// Where the encoders the position loop reads sit: on the motor shaft, before the
+    /// gear's play (the HEDL 5540 of the URDF), or on the arm, after it (the URDF's
+    /// `<arm_encoder>`).
     pub encoder_location: EncoderLocation,
+    /// Every encoder fitted, `encoder_location`'s among them (`["motor", "arm"]`: dual
+    /// feedback). Empty: that one alone.
+    pub encoders: Vec<EncoderLocation>,
+}
+
+impl SensorSettings {
+    /// The fitted encoders, the one the position loop reads first.
+    pub fn fitted(&self) -> Vec<EncoderLocation> {
+        let mut fitted = vec![self.encoder_location];
+        fitted.extend(self.encoders.iter().filter(|l| **l != self.encoder_location));
+        fitted
+    }
 }
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
@@ -50,7 +63,7 @@ impl EncoderLocation {
 
 impl Default for SensorSettings {
     fn default() -> Self {
-        SensorSettings { encoder: true, noise_counts: 0.0, seed: 1, encoder_location: EncoderLocation::Motor }
+        SensorSettings { encoder: true, noise_counts: 0.0, seed: 1, encoder_location: EncoderLocation::Motor, encoders: Vec::new() }
     }
 }
 
@@ -81,6 +94,19 @@ impl PlantSettings {
         }
         if !(self.sensors.noise_counts >= 0.0 && self.sensors.noise_counts.is_finite()) {
             return bad("sensors.noise_counts", "must be >= 0".into());
+        }
+        let fitted = &self.sensors.encoders;
+        if !fitted.is_empty() && !fitted.contains(&self.sensors.encoder_location) {
+            return bad(
+                "sensors.encoders",
+                format!(
+                    "{fitted:?} does not fit the {:?} encoder that encoder_location says the position loop reads",
+                    self.sensors.encoder_location
+                ),
+            );
+        }
+        if fitted.iter().enumerate().any(|(i, l)| fitted[..i].contains(l)) {
+            return bad("sensors.encoders", format!("{fitted:?} names an encoder twice"));
         }
         self.physics.validate().map_err(|(k, r)| (format!("physics.{k}"), r))?;
         self.plant.validate().map_err(|(k, r)| (format!("plant.{k}"), r))

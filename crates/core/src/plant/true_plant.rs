@@ -52,9 +52,10 @@ impl TruePlant {
     /// below `sensors.`, reason).
     pub fn check_sensors(model: &DeltaModel, sensors: &SensorSettings) -> Result<(), (String, String)> {
         let missing = model.mechanism.actuators.iter().find(|a| a.arm_encoder.is_none());
-        match (sensors.encoder_location, missing) {
-            (EncoderLocation::Arm, Some(a)) => Err((
-                "encoder_location".into(),
+        let key = if sensors.encoder_location == EncoderLocation::Arm { "encoder_location" } else { "encoders" };
+        match (sensors.fitted().contains(&EncoderLocation::Arm), missing) {
+            (true, Some(a)) => Err((
+                key.into(),
                 format!("\"arm\" needs an <arm_encoder> on every actuator; transmission {} has none in the URDF", a.transmission),
             )),
             _ => Ok(()),

@@ -14,7 +14,7 @@ use super::cancel::{self, CancelToken};
 use super::frame::Signals;
 use super::frame::{Frame, Observer};
 use crate::config::Scenario;
-use crate::control::{BuildContext, ControlInput, RestState, TorqueFeedforward, VoltageFeedforward};
+use crate::control::{BuildContext, ControlInput, DriveReport, EncoderSetup, RestState, TorqueFeedforward, VoltageFeedforward};
 use crate::error::{Error, Result};
 use crate::model::DeltaModel;
 use crate::plant::{Drive, LampClearance, PlantInputs, PlantSession};
@@ -46,7 +46,14 @@ pub fn run(model: &DeltaModel, s: &Scenario, name: &str, observer: &mut dyn Obse
     let mut session = PlantSession::new(model, &s.plant_settings());
     let feedforward: Vec<VoltageFeedforward> = model.mechanism.actuators.iter().map(VoltageFeedforward::new).collect();
     let dt_c = s.control_dt();
-    let context = BuildContext { model, known_payload_kg: s.payload_kg, dt_s: dt_c, mode: s.mode, feedforward: s.control.feedforward };
+    let context = BuildContext {
+        model,
+        known_payload_kg: s.payload_kg,
+        dt_s: dt_c,
+        mode: s.mode,
+        feedforward: s.control.feedforward,
+        encoders: EncoderSetup::of(model, &s.sensors),
+    };
     let mut ctrl = s.registry.build(name, &s.controller, &context).map_err(|(key, reason)| Error::Scenario {
         file: s.source.clone(),
         location: String::new(),
@@ -87,6 +94,12 @@ pub fn run(model: &DeltaModel, s: &Scenario, name: &str, observer: &mut dyn Obse
             t_s: t,
             dt_s: dt_c,
             theta_rad: theta_meas,
+            encoders: out.encoders,
+            drive: DriveReport {
+                voltage_v: out.motor.map(|m| m.voltage_v),
+                current_a: out.motor.map(|m| m.current_a),
+                current_limited: out.motor.map(|m| m.current_limited),
+            },
             theta_rate_rad_s: rate,
             reference: &jr,
             work_reference: &r,
