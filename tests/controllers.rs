@@ -119,3 +119,60 @@ fn the_four_controllers_run_side_by_side_with_their_own_signals_in_the_csv() {
         assert_eq!([has(kp1), has(dki1), has(tau1), has(f1)], expect, "{line}");
     }
 }
+
+/// What a controller is told at rest: the drives' measurements (current, voltage) and the
+/// torque the current stands for through the nominal motor, never the true plant's.
+mod rest_state {
+    use super::*;
+    use delta_twin_core::control::{
+        BuildContext, ControlInput, ControlOutput, Controller, ControllerConfig, ControllerSpec, Registry, RestState,
+    };
+    use delta_twin_core::plant::{PerArm, PlantSession};
+    use std::sync::Mutex;
+
+    static SEEN: Mutex<Option<RestState>> = Mutex::new(None);
+
+    #[derive(serde::Deserialize)]
+    struct WatchConfig {}
+    struct Watch;
+
+    impl ControllerConfig for WatchConfig {
+        const KIND: &'static str = "watch_rest";
+        const SUMMARY: &'static str = "records its RestState";
+        fn build(self, _: &BuildContext<'_>) -> Result<Box<dyn Controller>, (String, String)> {
+            Ok(Box::new(Watch))
+        }
+    }
+
+    impl Controller for Watch {
+        fn update(&mut self, _: &ControlInput<'_>) -> ControlOutput {
+            ControlOutput::new([0.0; 3], [false; 3])
+        }
+        fn reset(&mut self, rest: &RestState) {
+            *SEEN.lock().unwrap() = Some(*rest);
+        }
+    }
+
+    #[test]
+    fn the_rest_state_is_what_the_drives_measure_through_the_nominal_motor() {
+        let registry = Registry::builtin().with(ControllerSpec::of::<WatchConfig>());
+        let mut s = Scenario::load_with(&common::root().join("scenarios/paper_step.toml"), &registry).unwrap();
+        s.compare = vec!["watch_rest".into()];
+        s.duration_s = 0.01;
+        // an unknown kilogram, and motors 10 % weaker than their datasheet
+        s.plant.unknown_payload_kg = 1.0;
+        s.plant.torque_constant_scale = PerArm::Shared(0.9);
+        let model = delta_twin_core::sim::prepare(&mut s).unwrap();
+        delta_twin_core::sim::Runner::new(&model, &s).run_controller("watch_rest", Vec::new()).unwrap();
+        let rest = SEEN.lock().unwrap().unwrap();
+        let truth = PlantSession::new(&model, &s.plant_settings());
+        for i in 0..3 {
+            let nominal_per_amp = model.mechanism.actuators[i].joint_torque_per_amp();
+            assert_eq!(rest.holding_current_a[i], truth.holding_current_a(i));
+            assert_eq!(rest.holding_torque_nm[i], rest.holding_current_a[i] * nominal_per_amp);
+            // the payload shows in the current; the weak motor shows as a torque estimate 1/0.9 of the truth
+            let ratio = rest.holding_torque_nm[i] / truth.holding_torque_nm()[i];
+            assert!((ratio - 1.0 / 0.9).abs() < 1e-9, "joint {i}: estimate / truth {ratio}");
+        }
+    }
+}

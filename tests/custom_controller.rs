@@ -78,3 +78,28 @@ fn your_own_command_line_runs_sweeps_and_tunes_your_kind() {
     let best = std::fs::read_to_string(tuned.join("best.toml")).unwrap();
     assert!(best.contains("[controller.pd_gravity]") && best.contains("kp_nm_per_rad"), "{best}");
 }
+
+/// `examples/dual_encoder_controller.rs`: a controller of its own that reads both
+/// encoders and the drive's current, run through the library on the paper's step.
+#[test]
+fn a_controller_outside_the_crate_reads_both_encoders_and_the_drive() {
+    let bin = std::path::Path::new(env!("CARGO_BIN_EXE_delta-twin")).parent().unwrap().join("examples/dual_encoder_controller");
+    assert!(bin.is_file(), "{} was not built", bin.display());
+    let out = Command::new(&bin).output().unwrap();
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(out.status.success(), "{text}\n{}", String::from_utf8_lossy(&out.stderr));
+    let settled = text.lines().filter(|l| l.contains(": settling ") && !l.contains("settling never")).count();
+    assert_eq!(settled, 3, "{text}");
+    // the two encoders sit on either side of the 1° play: their readings part by more than half of it
+    let play: f64 = text
+        .lines()
+        .find_map(|l| l.trim().strip_prefix("largest motor-minus-arm reading: "))
+        .unwrap()
+        .trim_end_matches(" deg")
+        .parse()
+        .unwrap();
+    assert!(play > 0.5, "{text}");
+    assert!(text.contains("drive current read as logged: true"), "{text}");
+    let limited: usize = text.lines().find_map(|l| l.split("samples at a limit: ").nth(1)).unwrap().trim().parse().unwrap();
+    assert!(limited > 0, "the saturated step reaches the drive's limit: {text}");
+}

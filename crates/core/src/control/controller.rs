@@ -124,12 +124,20 @@ pub struct NominalGear {
     pub motor_side_inertia_kg_m2: f64,
 }
 
-/// The machine at rest at home, where every run starts: for a bumpless start.
+/// The machine at rest at home, where every run starts: for a bumpless start. It holds
+/// what the drives measure at standstill, nothing truer: the encoders' reading, the
+/// current each drive holds and the voltage it applies for it (a drive knows both), and
+/// the torque that current stands for through the nominal motor and gear (the drive's
+/// torque estimate). An unknown payload or a weaker motor shows in the current and the
+/// voltage, as on a real machine, and is not otherwise told.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct RestState {
     pub theta_rad: [f64; 3],
-    /// The voltages and torques that hold the arms there.
+    /// The current each drive holds at rest (A), measured.
+    pub holding_current_a: [f64; 3],
+    /// The voltage each drive applies for it (V).
     pub holding_voltage_v: [f64; 3],
+    /// The measured current through the nominal torque per ampere (N m at the joint).
     pub holding_torque_nm: [f64; 3],
 }
 

@@ -6,6 +6,7 @@ mod adrc;
 mod computed_torque;
 mod controller;
 mod decentralized;
+mod dual_loop;
 mod feedforward;
 pub mod fuzzy;
 mod fuzzy_pid;
@@ -21,6 +22,7 @@ pub use controller::{
     BuildContext, ControlInput, ControlOutput, Controller, DriveReport, EncoderSetup, LoopMode, NominalGear, RestState, MAX_SIGNALS,
 };
 pub use decentralized::{ChannelLaw, Decentralized, GAIN_SIGNALS};
+pub use dual_loop::{DualLoop, DualLoopConfig};
 pub use feedforward::VoltageFeedforward;
 pub use fuzzy_pid::{FuzzyPid, FuzzyPidConfig};
 pub use fuzzy_pid_controller::FuzzyPidControllerConfig;

@@ -10,6 +10,7 @@ use std::sync::Arc;
 use serde::de::DeserializeOwned;
 
 use super::controller::{BuildContext, Controller};
+use crate::plant::EncoderLocation;
 
 /// The `[controller]` table: one table per name.
 pub type ControllerTables = BTreeMap<String, toml::Table>;
@@ -35,6 +36,9 @@ pub trait ControllerConfig: DeserializeOwned + 'static {
     const SUMMARY: &'static str;
     /// What `tune` may search.
     const TUNABLES: &'static [Tunable] = &[];
+    /// The encoders it reads besides the position loop's (`[sensors] encoders` must fit
+    /// them): a dual-loop servo's motor and arm encoders.
+    const ENCODERS: &'static [EncoderLocation] = &[];
 
     /// Range checks serde cannot express: (key within the table, reason).
     fn check(&self) -> Result<(), (String, String)> {
@@ -77,6 +81,7 @@ pub struct ControllerSpec {
     pub kind: &'static str,
     pub summary: &'static str,
     pub tunables: &'static [Tunable],
+    pub encoders: &'static [EncoderLocation],
     table: fn(&str, &ControllerTables) -> toml::Table,
     origin: fn(&str, &str, &ControllerTables) -> String,
     check: fn(&toml::Table) -> Result<(), KeyError>,
@@ -110,6 +115,7 @@ impl ControllerSpec {
             kind: C::KIND,
             summary: C::SUMMARY,
             tunables: C::TUNABLES,
+            encoders: C::ENCODERS,
             table: C::table,
             origin: C::origin,
             check: |t| parse::<C>(t).map(drop),
@@ -157,6 +163,7 @@ impl Registry {
             ControllerSpec::of::<super::fuzzy_pid_controller::FuzzyPidControllerConfig>(),
             ControllerSpec::of::<super::computed_torque::ComputedTorqueConfig>(),
             ControllerSpec::of::<super::adrc::AdrcConfig>(),
+            ControllerSpec::of::<super::dual_loop::DualLoopConfig>(),
         ]))
     }
 
@@ -201,9 +208,26 @@ impl Registry {
         (spec.check)(&table).map_err(|(k, r)| (spec.key_of(name, &k, tables), r))
     }
 
+    /// Whether controller `name` can run on a machine whose fitted encoders are `fitted`.
+    pub fn runs_on(&self, name: &str, tables: &ControllerTables, fitted: &[EncoderLocation]) -> bool {
+        self.resolve(name, tables).is_ok_and(|(spec, _)| spec.encoders.iter().all(|e| fitted.contains(e)))
+    }
+
     /// Builds controller `name` for a run.
     pub fn build(&self, name: &str, tables: &ControllerTables, ctx: &BuildContext<'_>) -> Result<Box<dyn Controller>, (String, String)> {
         let (spec, table) = self.resolve(name, tables)?;
+        if let Some(missing) = spec.encoders.iter().find(|e| !ctx.encoders.has(**e)) {
+            return Err((
+                "sensors.encoders".into(),
+                format!(
+                    "controller `{name}` ({}) reads the {missing:?} encoder, which the machine does not fit ({:?}): \
+                     fit it with [sensors] encoders = {:?}",
+                    spec.kind,
+                    ctx.encoders.fitted,
+                    crate::plant::encoder_union(&ctx.encoders.fitted, spec.encoders)
+                ),
+            ));
+        }
         (spec.build)(&table, ctx).map_err(|(k, r)| (spec.key_of(name, &k, tables), r))
     }
 }

@@ -219,7 +219,9 @@ mod tests {
             assert!(VARIABLES[..i].iter().all(|w| w.name != v.name), "{} twice", v.name);
             assert!(v.unit.is_empty() || UNITS.iter().any(|u| u.0 == v.unit), "{}: unit {}", v.name, v.unit);
         }
-        assert_eq!(Var::ArmEncoders as usize, VARIABLES.len() - 1);
+        assert_eq!(Var::ArmEncoder3 as usize, VARIABLES.len() - 1);
+        // appended after the parameters: every earlier value reference stands
+        assert_eq!(Var::MotorEncoder1 as usize, Var::ArmEncoders as usize + 1);
         assert_eq!(Var::Voltage3.spec().name, "voltage3_V");
     }
 }

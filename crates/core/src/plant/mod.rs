@@ -41,6 +41,6 @@ pub use motor::{DcMotor, MotorOutput};
 pub use physics::{Engine, Formulation, PhysicsConfig};
 pub use rapier::{combine, placements, MassPart, MechanismPlant, PlantExtras};
 pub use session::{Drive, PlantInputs, PlantOutputs, PlantSession, StepError};
-pub use settings::{EncoderLocation, PlantSettings, SensorSettings};
+pub use settings::{encoder_union, EncoderLocation, PlantSettings, SensorSettings};
 pub use true_plant::TruePlant;
 pub use watchdog::Watchdog;

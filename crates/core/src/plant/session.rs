@@ -312,6 +312,11 @@ impl PlantSession {
         self.fault.as_deref()
     }
 
+    /// Motor `i`'s present current (A): at the start, the one that holds the arms.
+    pub fn holding_current_a(&self, i: usize) -> f64 {
+        self.motors[i].current_a()
+    }
+
     /// The terminal voltage that holds motor `i`'s present current at rest (V).
     pub fn holding_voltage(&self, i: usize) -> f64 {
         self.motors[i].steady_voltage(self.motors[i].current_a(), 0.0)

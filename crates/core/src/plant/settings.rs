@@ -27,6 +27,13 @@ pub struct SensorSettings {
     pub encoders: Vec<EncoderLocation>,
 }
 
+/// The encoders of `a` and then those of `b` it lacks.
+pub fn encoder_union(a: &[EncoderLocation], b: &[EncoderLocation]) -> Vec<EncoderLocation> {
+    let mut all = a.to_vec();
+    all.extend(b.iter().filter(|e| !a.contains(e)));
+    all
+}
+
 impl SensorSettings {
     /// The fitted encoders, the one the position loop reads first.
     pub fn fitted(&self) -> Vec<EncoderLocation> {

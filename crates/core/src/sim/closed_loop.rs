@@ -65,10 +65,13 @@ pub fn run(model: &DeltaModel, s: &Scenario, name: &str, observer: &mut dyn Obse
     // the controller's model of the torques a reference needs: the nominal model and the known payload
     let torque_ff = TorqueFeedforward::new(model, s.control.feedforward, s.payload_kg);
     // the session starts at rest at home with the motors holding
+    // what the drives measure at standstill (control::RestState)
+    let holding_current_a = [0, 1, 2].map(|i| session.holding_current_a(i));
     ctrl.reset(&RestState {
         theta_rad: session.outputs().theta_encoder_rad,
+        holding_current_a,
         holding_voltage_v: [0, 1, 2].map(|i| session.holding_voltage(i)),
-        holding_torque_nm: session.holding_torque_nm(),
+        holding_torque_nm: [0, 1, 2].map(|i| holding_current_a[i] * model.mechanism.actuators[i].joint_torque_per_amp()),
     });
     let shared_feedforward = ctrl.uses_shared_feedforward();
     let mut previous_reading: Option<[f64; 3]> = None;

@@ -72,6 +72,10 @@ pub fn row(
         }
         let mut s = Scenario::parse_with(&toml::to_string(&doc).map_err(|e| Error::Runtime(e.to_string()))?, &path, registry)?;
         s.compare = vec![kind.to_string()];
+        // a kind that reads more encoders than the paper's machine fits gets them fitted
+        if let Ok((spec, _)) = registry.resolve(kind, &s.controller) {
+            s.sensors.encoders = crate::plant::encoder_union(&s.sensors.fitted(), spec.encoders);
+        }
         Ok(s)
     };
     let prepared = |name: &str| -> Result<(DeltaModel, Scenario)> {
@@ -189,7 +193,11 @@ pub fn shipped_and_tuned(
     registry: &Registry,
 ) -> Result<Vec<Row>> {
     let mut rows = Vec::new();
-    for kind in &Registry::builtin().kinds() {
+    // the built-in kinds that run on the paper's machine as shipped (a dual-loop servo
+    // needs encoders it does not fit)
+    let fitted = Scenario::load_with(&scenarios.join("paper_step.toml"), registry)?.sensors.fitted();
+    let builtin = Registry::builtin();
+    for kind in builtin.kinds().into_iter().filter(|k| builtin.runs_on(k, &Default::default(), &fitted)) {
         rows.push(row(scenarios, &format!("{kind} (shipped)"), kind, None, robust, registry)?);
     }
     for (name, dir) in tuned {
