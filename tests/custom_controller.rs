@@ -1,19 +1,32 @@
-//! The example of a controller written outside the library (`examples/custom_controller.rs`)
-//! builds with the tests and runs: the paper's step and a small sweep, with its metrics.
+//! The examples of controllers written outside the library build with the tests and
+//! run: `custom_controller.rs` (the paper's step and a small sweep), `custom_cli.rs`
+//! (the whole command line with its kind) and `dual_encoder_controller.rs` (both
+//! encoders and the drive's report).
 
+use std::path::PathBuf;
 use std::process::Command;
+
+/// An example's binary: cargo builds the package's examples beside its binaries for `cargo test`.
+fn example(name: &str) -> PathBuf {
+    let bin = std::path::Path::new(env!("CARGO_BIN_EXE_delta-twin")).parent().unwrap().join("examples").join(name);
+    assert!(bin.is_file(), "{} was not built", bin.display());
+    bin
+}
+
+/// Runs an example that prints a step's metrics; its output, once the step settled on every axis.
+fn settled_output(name: &str) -> String {
+    let out = Command::new(example(name)).output().unwrap();
+    let text = String::from_utf8_lossy(&out.stdout).to_string();
+    assert!(out.status.success(), "{text}\n{}", String::from_utf8_lossy(&out.stderr));
+    let settled = text.lines().filter(|l| l.contains(": settling ") && !l.contains("settling never")).count();
+    assert_eq!(settled, 3, "{text}");
+    text
+}
 
 #[test]
 fn a_controller_written_outside_the_crate_runs_the_step_and_a_sweep() {
-    // cargo builds the package's examples beside its binaries for `cargo test`
-    let bin = std::path::Path::new(env!("CARGO_BIN_EXE_delta-twin")).parent().unwrap().join("examples/custom_controller");
-    assert!(bin.is_file(), "{} was not built", bin.display());
-    let out = Command::new(&bin).output().unwrap();
-    let text = String::from_utf8_lossy(&out.stdout);
-    assert!(out.status.success(), "{text}\n{}", String::from_utf8_lossy(&out.stderr));
     // its step settles on every axis, from a law the library does not have
-    let settled = text.lines().filter(|l| l.contains(": settling ") && !l.contains("settling never")).count();
-    assert_eq!(settled, 3, "{text}");
+    let text = settled_output("custom_controller");
     assert!(text.contains("pd_gravity on 8 plants of robustness_disturbance.toml"), "{text}");
     assert_eq!(text.lines().filter(|l| l.starts_with("  plant ")).count(), 8, "{text}");
 }
@@ -23,8 +36,7 @@ fn a_controller_written_outside_the_crate_runs_the_step_and_a_sweep() {
 /// name it.
 #[test]
 fn your_own_command_line_runs_sweeps_and_tunes_your_kind() {
-    let bin = std::path::Path::new(env!("CARGO_BIN_EXE_delta-twin")).parent().unwrap().join("examples/custom_cli");
-    assert!(bin.is_file(), "{} was not built", bin.display());
+    let bin = example("custom_cli");
     let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
     let dir = tempfile::tempdir().unwrap();
     let cli = |args: &[&str]| {
@@ -83,13 +95,7 @@ fn your_own_command_line_runs_sweeps_and_tunes_your_kind() {
 /// encoders and the drive's current, run through the library on the paper's step.
 #[test]
 fn a_controller_outside_the_crate_reads_both_encoders_and_the_drive() {
-    let bin = std::path::Path::new(env!("CARGO_BIN_EXE_delta-twin")).parent().unwrap().join("examples/dual_encoder_controller");
-    assert!(bin.is_file(), "{} was not built", bin.display());
-    let out = Command::new(&bin).output().unwrap();
-    let text = String::from_utf8_lossy(&out.stdout);
-    assert!(out.status.success(), "{text}\n{}", String::from_utf8_lossy(&out.stderr));
-    let settled = text.lines().filter(|l| l.contains(": settling ") && !l.contains("settling never")).count();
-    assert_eq!(settled, 3, "{text}");
+    let text = settled_output("dual_encoder_controller");
     // the two encoders sit on either side of the 1° play: their readings part by more than half of it
     let play: f64 = text
         .lines()
