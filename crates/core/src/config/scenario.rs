@@ -21,6 +21,15 @@ pub struct ControlSection {
     /// `true`/`false` mean "statics"/"none".
     #[serde(deserialize_with = "feedforward_model")]
     pub feedforward: FeedforwardModel,
+    /// Whether the shared feedforward includes the nominal joint friction at the
+    /// reference's rate (its Coulomb, Stribeck and viscous law).
+    pub friction_feedforward: bool,
+    /// Shift the reference a loop on the motor encoder tracks by the nominal gear's
+    /// twist under the feedforward torque (`control/backlash_compensation.rs`); no
+    /// effect when the loop reads the arm encoder.
+    pub backlash_compensation: bool,
+    /// The torque over which the compensation's flank switches (N m).
+    pub backlash_band_nm: f64,
 }
 
 /// `feedforward` as a model name, or the older true/false.
@@ -44,7 +53,13 @@ fn feedforward_model<'de, D: serde::Deserializer<'de>>(d: D) -> std::result::Res
 
 impl Default for ControlSection {
     fn default() -> Self {
-        ControlSection { rate_hz: 1000.0, feedforward: FeedforwardModel::Statics }
+        ControlSection {
+            rate_hz: 1000.0,
+            feedforward: FeedforwardModel::Statics,
+            friction_feedforward: true,
+            backlash_compensation: false,
+            backlash_band_nm: 0.25,
+        }
     }
 }
 
@@ -222,6 +237,9 @@ impl Scenario {
         let rate = self.control.rate_hz;
         if !finite_pos(rate) {
             return Err(self.bad("control.rate_hz", format!("{rate} must be > 0")));
+        }
+        if !finite_pos(self.control.backlash_band_nm) {
+            return Err(self.bad("control.backlash_band_nm", format!("{} must be > 0", self.control.backlash_band_nm)));
         }
         let physics_rate = 1.0 / self.physics.dt_s;
         if rate > physics_rate * (1.0 + 1e-9) {

@@ -3,6 +3,7 @@
 //! and the model-based feedforward they may share.
 
 mod adrc;
+mod backlash_compensation;
 mod computed_torque;
 mod controller;
 mod decentralized;
@@ -17,6 +18,7 @@ mod registry;
 mod torque_feedforward;
 
 pub use adrc::{Adrc, AdrcConfig};
+pub use backlash_compensation::BacklashCompensation;
 pub use computed_torque::{ComputedTorque, ComputedTorqueConfig, InnerModel};
 pub use controller::{
     BuildContext, ControlInput, ControlOutput, Controller, DriveReport, EncoderSetup, LoopMode, NominalGear, RestState, MAX_SIGNALS,

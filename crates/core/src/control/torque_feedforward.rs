@@ -40,6 +40,14 @@ impl TorqueFeedforward {
         TorqueFeedforward { kind, dynamics: model.dynamics(reflected_kg_m2, known_payload_kg), reflected_kg_m2, friction }
     }
 
+    /// The same, with the joint friction left out when `include` is false.
+    pub fn with_friction(mut self, include: bool) -> Self {
+        if !include {
+            self.friction = self.friction.map(|_| JointFriction::default());
+        }
+        self
+    }
+
     pub fn kind(&self) -> FeedforwardModel {
         self.kind
     }

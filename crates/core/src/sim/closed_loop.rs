@@ -14,12 +14,15 @@ use super::cancel::{self, CancelToken};
 use super::frame::Signals;
 use super::frame::{Frame, Observer};
 use crate::config::Scenario;
-use crate::control::{BuildContext, ControlInput, DriveReport, EncoderSetup, RestState, TorqueFeedforward, VoltageFeedforward};
+use crate::control::{
+    BacklashCompensation, BuildContext, ControlInput, DriveReport, EncoderSetup, FeedforwardModel, RestState, TorqueFeedforward,
+    VoltageFeedforward,
+};
 use crate::error::{Error, Result};
 use crate::model::DeltaModel;
-use crate::plant::{Drive, LampClearance, PlantInputs, PlantSession};
+use crate::plant::{Drive, EncoderLocation, LampClearance, PlantInputs, PlantSession};
 use crate::signals::disturbance;
-use crate::signals::JointReference;
+use crate::signals::{JointReference, JointTargets};
 
 #[derive(Debug, Clone, Serialize)]
 pub struct RunOutcome {
@@ -63,7 +66,15 @@ pub fn run(model: &DeltaModel, s: &Scenario, name: &str, observer: &mut dyn Obse
     let mut reference = JointReference::new(kin);
     let lamp = s.lamp.as_ref().map(|l| LampClearance::new(model, l));
     // the controller's model of the torques a reference needs: the nominal model and the known payload
-    let torque_ff = TorqueFeedforward::new(model, s.control.feedforward, s.payload_kg);
+    let torque_ff = TorqueFeedforward::new(model, s.control.feedforward, s.payload_kg).with_friction(s.control.friction_feedforward);
+    // a loop on the motor encoder alone may track the arm's reference through the nominal gear
+    let compensation = (s.control.backlash_compensation && s.sensors.encoder_location == EncoderLocation::Motor).then(|| {
+        // the gear's torque by the nominal statics even where the loop adds no feedforward
+        let torque = TorqueFeedforward::new(model, FeedforwardModel::Statics, s.payload_kg).with_friction(s.control.friction_feedforward);
+        let home = kin.ik(&kin.home).unwrap_or([0.0; 3]);
+        let holding = torque.torque(&home, &[0.0; 3], &[0.0; 3]).unwrap_or([0.0; 3]);
+        (BacklashCompensation::new([0, 1, 2].map(|i| context.gear(i)), s.control.backlash_band_nm, holding), torque)
+    });
     // the session starts at rest at home with the motors holding
     // what the drives measure at standstill (control::RestState)
     let holding_current_a = [0, 1, 2].map(|i| session.holding_current_a(i));
@@ -93,6 +104,10 @@ pub fn run(model: &DeltaModel, s: &Scenario, name: &str, observer: &mut dyn Obse
         // controller (+ feedforward) → voltage
         let rate = previous_reading.map_or([0.0; 3], |p| [0, 1, 2].map(|i| (theta_meas[i] - p[i]) / dt_c));
         previous_reading = Some(theta_meas);
+        let compensated = compensation.as_ref().map(|(c, torque)| {
+            let tau = torque.torque(&jr.theta, &jr.rate, &jr.acceleration).unwrap_or([0.0; 3]);
+            JointTargets { theta: c.motor_reference(jr.theta, tau), ..jr }
+        });
         let input = ControlInput {
             t_s: t,
             dt_s: dt_c,
@@ -104,7 +119,7 @@ pub fn run(model: &DeltaModel, s: &Scenario, name: &str, observer: &mut dyn Obse
                 current_limited: out.motor.map(|m| m.current_limited),
             },
             theta_rate_rad_s: rate,
-            reference: &jr,
+            reference: compensated.as_ref().unwrap_or(&jr),
             work_reference: &r,
             platform_fk_m: fk,
             model,
