@@ -77,8 +77,15 @@ fn the_model_based_controllers_tune_from_their_declarations_the_same_on_any_job_
         let read = |d: &Path| std::fs::read_to_string(d.join("history.csv")).unwrap();
         assert_eq!(read(&a), read(&b), "{controller}: history.csv, --jobs 1 vs 2");
         assert_eq!(read(&a).lines().count() - 1, 8);
-        // no [tuning.<name>] table: every declared parameter, within its declared bounds
-        assert_eq!(v["tune"]["parameters"].as_array().unwrap().len(), params, "{controller}: {}", v["tune"]["parameters"]);
+        // no [tuning.<name>] table: every declared parameter, within its declared bounds,
+        // listed in the kind's declared order, and history.csv's columns with them
+        let declared: Vec<&str> =
+            delta_twin_core::control::Registry::builtin().get(controller).unwrap().tunables.iter().map(|t| t.name).collect();
+        let listed: Vec<&str> = v["tune"]["parameters"].as_array().unwrap().iter().map(|p| p.as_str().unwrap()).collect();
+        assert_eq!(listed.len(), params, "{controller}: {listed:?}");
+        assert_eq!(listed, declared, "{controller}");
+        let header = read(&a).lines().next().unwrap().to_string();
+        assert_eq!(header, format!("evaluation,generation,{},cost", declared.join(",")), "{controller}");
         let best: toml::Table = toml::from_str(&std::fs::read_to_string(a.join("best.toml")).unwrap()).unwrap();
         assert_eq!(best["compare"].as_array().unwrap()[0].as_str(), Some(controller));
         assert!(best["controller"][controller].as_table().is_some_and(|t| t.len() >= params), "{best:?}");

@@ -10,7 +10,7 @@ use crate::cli::print_json;
 use crate::outputs::tune_files;
 use delta_twin_core::config::same_file;
 use delta_twin_core::study::comparison::{self as outputs, Row, TuneReport};
-use delta_twin_core::study::tune::{self, Tuning};
+use delta_twin_core::study::tune::{self, Finalist, Tuning};
 use delta_twin_core::{Error, Result};
 
 #[derive(Debug, clap::Args)]
@@ -131,12 +131,12 @@ pub fn run(args: TuneArgs) -> Result<()> {
         budget: args.budget,
         seed: args.seed,
         robust_plants: t.plants.len(),
-        parameters: t.space.params.iter().map(|p| p.name.as_str()).collect(),
-        best_values: best.values.clone(),
+        parameters: t.space.declared_names(),
+        best_values: t.space.declared(&best.values),
         best_search_cost: best.search_cost,
         best_final_cost: best.final_cost,
         start_cost: history[0].cost.min(f64::MAX),
-        finalists: &finalists,
+        finalists: finalists.iter().map(|f| Finalist { values: t.space.declared(&f.values), ..f.clone() }).collect(),
         comparison: &rows,
         best_metrics,
         files,

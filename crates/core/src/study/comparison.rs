@@ -17,11 +17,11 @@ use crate::sim::{prepare, CancelToken, Runner};
 
 pub fn history_csv(t: &Tuning, history: &[Evaluation]) -> String {
     let mut s = String::from("evaluation,generation");
-    t.space.params.iter().for_each(|p| s.push_str(&format!(",{}", p.name)));
+    t.space.declared_names().iter().for_each(|name| s.push_str(&format!(",{name}")));
     s.push_str(",cost\n");
     for e in history {
         let _ = write!(s, "{},{}", e.index, e.generation);
-        t.space.values(&e.unit).iter().for_each(|v| s.push_str(&format!(",{v}")));
+        t.space.declared(&t.space.values(&e.unit)).iter().for_each(|v| s.push_str(&format!(",{v}")));
         let _ = writeln!(s, ",{}", e.cost);
     }
     s
@@ -215,13 +215,15 @@ pub struct TuneReport<'a> {
     pub budget: usize,
     pub seed: u64,
     pub robust_plants: usize,
+    /// The parameters in the kind's declared order; `best_values` and each finalist's
+    /// `values` follow it.
     pub parameters: Vec<&'a str>,
     pub best_values: Vec<f64>,
     /// The best finalist's cost on the search physics and on the scenarios' own.
     pub best_search_cost: f64,
     pub best_final_cost: f64,
     pub start_cost: f64,
-    pub finalists: &'a [Finalist],
+    pub finalists: Vec<Finalist>,
     pub comparison: &'a [Row],
     /// What `best.toml` replays to with `run` (None when its run stopped early).
     pub best_metrics: Option<RunMetrics>,

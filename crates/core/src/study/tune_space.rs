@@ -24,7 +24,12 @@ pub struct Param {
 pub struct Space {
     /// The controller (its name in `compare`) whose parameters these are.
     pub controller: String,
+    /// The search's dimensions, in the order of their names (the search's own order,
+    /// kept so that a tune's history stays what it was).
     pub params: Vec<Param>,
+    /// `params`' indices in the kind's declared order (`ControllerConfig::TUNABLES`):
+    /// the order the outputs list them in.
+    declared: Vec<usize>,
 }
 
 impl Space {
@@ -70,7 +75,20 @@ impl Space {
             }
             params.push(Param { name: param.clone(), spec: bounds.clone(), key: t.key, default: t.default });
         }
-        Ok(Space { controller: name.to_string(), params })
+        let rank = |p: &Param| spec.tunables.iter().position(|t| t.name == p.name).unwrap_or(usize::MAX);
+        let mut declared: Vec<usize> = (0..params.len()).collect();
+        declared.sort_by_key(|&i| rank(&params[i]));
+        Ok(Space { controller: name.to_string(), params, declared })
+    }
+
+    /// `values` (one per dimension, in the search's order) in the kind's declared order.
+    pub fn declared<T: Copy>(&self, values: &[T]) -> Vec<T> {
+        self.declared.iter().map(|&i| values[i]).collect()
+    }
+
+    /// The parameters' names in the kind's declared order.
+    pub fn declared_names(&self) -> Vec<&str> {
+        self.declared.iter().map(|&i| self.params[i].name.as_str()).collect()
     }
 
     /// The controller's table as it runs in `s` (older tables folded in).
