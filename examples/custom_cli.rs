@@ -10,8 +10,8 @@
 #[path = "shared/pd_gravity.rs"]
 mod pd_gravity;
 
-use delta_twin::core::control::{ControllerSpec, Registry};
+use delta_twin_cli::core::control::{ControllerSpec, Registry};
 
 fn main() {
-    delta_twin::main_with(Registry::builtin().with(ControllerSpec::of::<pd_gravity::PdGravityConfig>()));
+    delta_twin_cli::main_with(Registry::builtin().with(ControllerSpec::of::<pd_gravity::PdGravityConfig>()));
 }

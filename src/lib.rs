@@ -4,8 +4,8 @@
 //! controller kinds in a few lines:
 //!
 //! ```no_run
-//! use delta_twin::core::control::{ControllerSpec, Registry};
-//! # use delta_twin::core::control::{BuildContext, Controller, ControllerConfig, Tunable};
+//! use delta_twin_cli::core::control::{ControllerSpec, Registry};
+//! # use delta_twin_cli::core::control::{BuildContext, Controller, ControllerConfig, Tunable};
 //! # #[derive(serde::Deserialize)]
 //! # struct MyConfig {}
 //! # impl ControllerConfig for MyConfig {
@@ -16,7 +16,7 @@
 //! #     fn build(self, _: &BuildContext<'_>) -> Result<Box<dyn Controller>, (String, String)> { unimplemented!() }
 //! # }
 //! fn main() {
-//!     delta_twin::main_with(Registry::builtin().with(ControllerSpec::of::<MyConfig>()));
+//!     delta_twin_cli::main_with(Registry::builtin().with(ControllerSpec::of::<MyConfig>()));
 //! }
 //! ```
 //!

@@ -2,5 +2,5 @@
 //! own controller kinds (`src/lib.rs` runs it; a crate of yours can add kinds).
 
 fn main() {
-    delta_twin::main_with(delta_twin::core::control::Registry::builtin());
+    delta_twin_cli::main_with(delta_twin_cli::core::control::Registry::builtin());
 }

@@ -130,7 +130,7 @@ impl ControllerSpec {
 
 /// The tail of an unknown-kind message: where kinds come from.
 const HOW_TO_ADD: &str = "; these are the kinds of this registry: a kind of your own joins it by \
-`Registry::builtin().with(ControllerSpec::of::<YourConfig>())`, and `delta_twin::main_with(registry)` \
+`Registry::builtin().with(ControllerSpec::of::<YourConfig>())`, and `delta_twin_cli::main_with(registry)` \
 gives it to every command (docs/controllers.md, \"Your own controller\")";
 
 /// The kinds a scenario may use.
