@@ -244,3 +244,23 @@ fn the_watchdog_stops_a_joint_faster_than_its_urdf_limit() {
     let csv = std::fs::read_to_string(_d.path().join("partial.csv")).unwrap();
     assert!(csv.lines().count() > 2 && csv.ends_with('\n'));
 }
+
+/// A null metric says why: `never` lists the ones that apply and were not reached (the
+/// PID, with no integral, never recovers from the load); every other null does not
+/// apply (the sine has no step and no load).
+#[test]
+fn a_null_metric_says_whether_it_was_never_reached_or_does_not_apply() {
+    let disturbance = common::run_file("scenarios/paper_disturbance.toml");
+    let z = |c: usize| &disturbance.results[c].metrics.physics_axes["z"];
+    assert_eq!(disturbance.results[0].controller, "pid");
+    assert!(z(0).recovery_time_s.is_none() && z(0).is_never("recovery_time_s"), "{:?}", z(0).never);
+    assert!(z(1).recovery_time_s.is_some() && z(1).never.is_empty(), "{:?}", z(1).never);
+    let sine = common::run_file("scenarios/paper_sine.toml");
+    for c in &sine.results {
+        let a = &c.metrics.physics_axes["x"];
+        assert!(a.recovery_time_s.is_none() && a.settling_time_s.is_none() && a.never.is_empty(), "{}: {:?}", c.controller, a.never);
+    }
+    let json = serde_json::to_value(&disturbance.results[0].metrics).unwrap();
+    assert_eq!(json["physics_axes"]["z"]["never"], serde_json::json!(["recovery_time_s"]));
+    assert!(serde_json::to_value(&sine.results[0].metrics).unwrap()["physics_axes"]["x"].get("never").is_none(), "left out when empty");
+}

@@ -250,12 +250,13 @@ pub fn print_table(r: &ScenarioReport) {
     ];
     for axis in ["x", "y", "z"] {
         for (label, get) in rows {
-            let vals: Vec<Option<f64>> = r.results.iter().map(|c| get(&c.metrics.axes[axis])).collect();
-            if vals.iter().all(|v| v.is_none()) {
+            let metrics: Vec<&AxisMetrics> = r.results.iter().map(|c| &c.metrics.axes[axis]).collect();
+            if metrics.iter().all(|m| get(m).is_none() && !m.is_never(label)) {
                 continue;
             }
             print!("{:<40}", format!("{axis}.{label}"));
-            vals.iter().for_each(|v| print!("{:>14}", fmt(*v)));
+            // "never": it applies and was not reached; "-": it does not apply
+            metrics.iter().for_each(|m| print!("{:>14}", if m.is_never(label) { "never".into() } else { fmt(get(m)) }));
             println!();
         }
     }

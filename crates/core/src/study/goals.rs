@@ -24,7 +24,8 @@ pub fn flatten(m: &RunMetrics) -> BTreeMap<String, Option<f64>> {
     for (prefix, axes) in [("", &m.physics_axes), ("fk.", &m.axes)] {
         for (axis, a) in axes {
             if let serde_json::Value::Object(fields) = serde_json::to_value(a).unwrap_or_default() {
-                for (k, v) in &fields {
+                // `never` says why a null is null; it is no column
+                for (k, v) in fields.iter().filter(|(k, _)| k.as_str() != "never") {
                     out.insert(format!("{prefix}{axis}.{k}"), value(v));
                 }
             }

@@ -29,6 +29,19 @@ pub struct AxisMetrics {
     pub peak_deviation_mm: Option<f64>,
     /// The same tracking error measured on the physics platform body (the truth).
     pub physics_rms_error_mm: Option<f64>,
+    /// The metrics above that apply to this run but were never reached (a step that
+    /// never settled, a load never recovered from): their value is null for that
+    /// reason, where every other null means the metric does not apply (no step, no
+    /// disturbance). Left out when empty.
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub never: Vec<&'static str>,
+}
+
+impl AxisMetrics {
+    /// Whether metric `key` applies to the run but was never reached.
+    pub fn is_never(&self, key: &str) -> bool {
+        self.never.contains(&key)
+    }
 }
 
 #[derive(Debug, Clone, Serialize, Default)]
@@ -114,6 +127,11 @@ impl AxisAccumulator {
         if let Some((rise, settling, overshoot)) = &self.step {
             out.rise_time_s = rise.finish();
             out.settling_time_s = settling.finish();
+            out.never.extend(
+                [("rise_time_s", out.rise_time_s), ("settling_time_s", out.settling_time_s)]
+                    .into_iter()
+                    .filter_map(|(k, v)| v.is_none().then_some(k)),
+            );
             if let Some((pct, abs)) = overshoot.finish() {
                 out.overshoot_pct = Some(pct);
                 out.overshoot_mm = Some(abs);
@@ -130,6 +148,9 @@ impl AxisAccumulator {
         if let Some((time, peak)) = self.recovery.as_ref().and_then(|r| r.finish()) {
             out.recovery_time_s = time;
             out.peak_deviation_mm = Some(peak);
+            if time.is_none() {
+                out.never.push("recovery_time_s");
+            }
         }
         out
     }
