@@ -103,7 +103,7 @@ fn on_the_catalogue_drivetrain_the_step_overshoots_across_the_play() {
 fn on_the_catalogue_drivetrain_the_fuzzy_pids_sine_advantage_grows() {
     let rms = |r: &delta_twin_core::sim::ScenarioReport, c: &str| -> f64 {
         let m = &r.results.iter().find(|x| x.controller == c).unwrap().metrics;
-        m.physics_axes.values().map(|a| a.physics_rms_error_mm.unwrap()).fold(0.0, f64::max)
+        m.physics_axes.values().map(|a| a.rms_error_mm.unwrap()).fold(0.0, f64::max)
     };
     let (ideal, catalogue) =
         (common::run(on_ideal_drivetrain("paper_sine.toml")), common::run(Scenario::load(&scenario("paper_sine.toml")).unwrap()));

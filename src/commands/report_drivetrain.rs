@@ -137,7 +137,7 @@ chatter is the largest RMS change of a joint's voltage command from one control 
     s += "\n### Sine tracking\n\n";
     let sine = on_every_setup("paper_sine.toml", false)?;
     s += &table(&sine, "RMS error (mm) | max error (mm) | chatter (V)", |m| {
-        format!("{} | {} | {:.4}", cell(worst(m, |a| a.physics_rms_error_mm), 4), cell(worst(m, |a| a.max_error_mm), 4), chatter(m))
+        format!("{} | {} | {:.4}", cell(worst(m, |a| a.rms_error_mm), 4), cell(worst(m, |a| a.max_error_mm), 4), chatter(m))
     });
 
     s += "\n### The gear's load\n\nThe torque the GP 42 C passes to the arm, worst joint, against the catalogue's ratings in the URDF \

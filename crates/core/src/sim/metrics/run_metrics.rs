@@ -27,7 +27,9 @@ pub struct AxisMetrics {
     /// recovery band of its pre-disturbance value, for good; and the largest departure.
     pub recovery_time_s: Option<f64>,
     pub peak_deviation_mm: Option<f64>,
-    /// The same tracking error measured on the physics platform body (the truth).
+    /// The same tracking error measured on the physics platform body (the truth), beside
+    /// FK's; left out on the physics axes, whose `rms_error_mm` it would repeat.
+    #[serde(skip_serializing_if = "Option::is_none")]
     pub physics_rms_error_mm: Option<f64>,
     /// The metrics above that apply to this run but were never reached (a step that
     /// never settled, a load never recovered from): their value is null for that
@@ -307,7 +309,11 @@ impl MetricsRecorder {
             .collect();
         RunMetrics {
             axes: named(&self.axes),
-            physics_axes: named(&self.physics_axes),
+            // on the physics the tracking error is the truth already: rms_error_mm says it
+            physics_axes: named(&self.physics_axes)
+                .into_iter()
+                .map(|(axis, a)| (axis, AxisMetrics { physics_rms_error_mm: None, ..a }))
+                .collect(),
             joints,
             max_closure_error_mm: self.max_closure_m.map(|c| c * 1e3),
             min_clearance_mm: self.min_clearance_m.map(|c| c * 1e3),
