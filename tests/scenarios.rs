@@ -263,4 +263,11 @@ fn a_null_metric_says_whether_it_was_never_reached_or_does_not_apply() {
     let json = serde_json::to_value(&disturbance.results[0].metrics).unwrap();
     assert_eq!(json["physics_axes"]["z"]["never"], serde_json::json!(["recovery_time_s"]));
     assert!(serde_json::to_value(&sine.results[0].metrics).unwrap()["physics_axes"]["x"].get("never").is_none(), "left out when empty");
+    // a sweep's columns are the same for every run: no `never` column, FK's physics RMS
+    // always there, the physics axes' duplicate of rms_error_mm never
+    for m in [&disturbance.results[0].metrics, &sine.results[0].metrics] {
+        let columns = delta_twin_core::study::goals::flatten(m);
+        assert!(columns.contains_key("fk.x.physics_rms_error_mm") && columns.contains_key("x.rms_error_mm"));
+        assert!(!columns.contains_key("x.physics_rms_error_mm") && !columns.keys().any(|k| k.ends_with(".never")));
+    }
 }

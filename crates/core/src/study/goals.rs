@@ -29,6 +29,11 @@ pub fn flatten(m: &RunMetrics) -> BTreeMap<String, Option<f64>> {
                     out.insert(format!("{prefix}{axis}.{k}"), value(v));
                 }
             }
+            // FK's axes carry the physics RMS beside their own, left out of the JSON when
+            // it does not apply: every sample has the column all the same
+            if prefix == "fk." {
+                out.entry(format!("fk.{axis}.physics_rms_error_mm")).or_insert(None);
+            }
         }
     }
     for (i, j) in m.joints.iter().enumerate() {
