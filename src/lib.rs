@@ -5,15 +5,18 @@
 //!
 //! ```no_run
 //! use delta_twin_cli::core::control::{ControllerSpec, Registry};
-//! # use delta_twin_cli::core::control::{BuildContext, Controller, ControllerConfig, Tunable};
+//! # use delta_twin_cli::core::control::{BuildContext, ControlInput, ControlOutput, Controller, ControllerConfig};
+//! # // a kind that holds the motors off: the smallest one there is
 //! # #[derive(serde::Deserialize)]
 //! # struct MyConfig {}
+//! # struct Off;
+//! # impl Controller for Off {
+//! #     fn update(&mut self, _: &ControlInput<'_>) -> ControlOutput { ControlOutput::new([0.0; 3], [false; 3]) }
+//! # }
 //! # impl ControllerConfig for MyConfig {
 //! #     const KIND: &'static str = "mine";
-//! #     const SUMMARY: &'static str = "mine";
-//! #     const TUNABLES: &'static [Tunable] = &[];
-//! #     fn check(&self) -> Result<(), (String, String)> { Ok(()) }
-//! #     fn build(self, _: &BuildContext<'_>) -> Result<Box<dyn Controller>, (String, String)> { unimplemented!() }
+//! #     const SUMMARY: &'static str = "holds the motors off";
+//! #     fn build(self, _: &BuildContext<'_>) -> Result<Box<dyn Controller>, (String, String)> { Ok(Box::new(Off)) }
 //! # }
 //! fn main() {
 //!     delta_twin_cli::main_with(Registry::builtin().with(ControllerSpec::of::<MyConfig>()));

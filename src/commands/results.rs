@@ -139,9 +139,8 @@ fn tunes(out: &Path, budget: usize) -> Result<PathBuf> {
     let fitted = delta_twin_core::config::Scenario::load_with(&path, crate::cli::registry())?.sensors.fitted();
     let file = path.display().to_string();
     let b = budget.to_string();
-    let builtin = delta_twin_core::control::Registry::builtin();
     // every built-in kind that runs on the file's machine (a dual-loop servo needs both encoders)
-    for controller in builtin.kinds().into_iter().filter(|k| builtin.runs_on(k, &Default::default(), &fitted)) {
+    for controller in delta_twin_core::control::Registry::builtin().kinds_for(&fitted) {
         let dir = out.join("tune").join(controller).display().to_string();
         child(&args(&["tune", &file, "--controller", controller, "--budget", &b, "--out", &dir, "--json"]))?;
     }

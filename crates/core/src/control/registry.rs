@@ -208,9 +208,10 @@ impl Registry {
         (spec.check)(&table).map_err(|(k, r)| (spec.key_of(name, &k, tables), r))
     }
 
-    /// Whether controller `name` can run on a machine whose fitted encoders are `fitted`.
-    pub fn runs_on(&self, name: &str, tables: &ControllerTables, fitted: &[EncoderLocation]) -> bool {
-        self.resolve(name, tables).is_ok_and(|(spec, _)| spec.encoders.iter().all(|e| fitted.contains(e)))
+    /// The kinds that can run on a machine fitting the encoders `fitted` (a dual-loop
+    /// servo needs both).
+    pub fn kinds_for(&self, fitted: &[EncoderLocation]) -> Vec<&'static str> {
+        self.0.iter().filter(|s| s.encoders.iter().all(|e| fitted.contains(e))).map(|s| s.kind).collect()
     }
 
     /// Builds controller `name` for a run.

@@ -140,9 +140,8 @@ pub struct PlantSession {
     theta: [f64; 3],
     omega: [f64; 3],
     motor_theta: [f64; 3],
-    measured: [f64; 3],
-    /// FK of the encoders' reading (work frame), kept while the reading does not change
-    /// (an arm at rest reads the same counts for many samples).
+    /// The read encoders' reading and its FK (work frame), the FK kept while the reading
+    /// does not change (an arm at rest reads the same counts for many samples).
     measured_fk: ([f64; 3], Vector3<f64>),
     closure_m: Option<f64>,
     fault: Option<String>,
@@ -199,7 +198,6 @@ impl PlantSession {
             theta: [0.0; 3],
             omega: [0.0; 3],
             motor_theta: [0.0; 3],
-            measured: [0.0; 3],
             measured_fk: ([f64::NAN; 3], Vector3::repeat(f64::NAN)),
             closure_m: None,
             fault: None,
@@ -273,11 +271,11 @@ impl PlantSession {
         self.omega = self.plant.theta_rate();
         self.motor_theta = [0, 1, 2].map(|i| self.drivetrains[i].motor_theta(self.theta[i]));
         self.readings = self.encoders.sample(self.theta, &self.drivetrains);
-        self.measured = self.readings.at(self.encoders.read()).expect("the read encoder is fitted");
-        if self.measured.iter().zip(&self.measured_fk.0).any(|(a, b)| a.to_bits() != b.to_bits()) {
+        let measured = self.readings.at(self.encoders.read()).expect("the read encoder is fitted");
+        if measured.iter().zip(&self.measured_fk.0).any(|(a, b)| a.to_bits() != b.to_bits()) {
             let kin = &self.kinematics;
-            let fk = kin.fk(&self.measured).map(|p| kin.base_to_work(p)).unwrap_or(Vector3::repeat(f64::NAN));
-            self.measured_fk = (self.measured, fk);
+            let fk = kin.fk(&measured).map(|p| kin.base_to_work(p)).unwrap_or(Vector3::repeat(f64::NAN));
+            self.measured_fk = (measured, fk);
         }
         self.closure_m = self.plant.max_closure_residual_m();
         if self.fault.is_none() {
@@ -294,7 +292,7 @@ impl PlantSession {
         let fk = self.measured_fk.1;
         PlantOutputs {
             t_s: self.plant.time_s(),
-            theta_encoder_rad: self.measured,
+            theta_encoder_rad: self.measured_fk.0,
             encoders: self.readings,
             theta_rad: self.theta,
             motor_theta_rad: self.motor_theta,

@@ -196,8 +196,7 @@ pub fn shipped_and_tuned(
     // the built-in kinds that run on the paper's machine as shipped (a dual-loop servo
     // needs encoders it does not fit)
     let fitted = Scenario::load_with(&scenarios.join("paper_step.toml"), registry)?.sensors.fitted();
-    let builtin = Registry::builtin();
-    for kind in builtin.kinds().into_iter().filter(|k| builtin.runs_on(k, &Default::default(), &fitted)) {
+    for kind in Registry::builtin().kinds_for(&fitted) {
         rows.push(row(scenarios, &format!("{kind} (shipped)"), kind, None, robust, registry)?);
     }
     for (name, dir) in tuned {
