@@ -10,8 +10,9 @@ use std::path::{Path, PathBuf};
 /// reference (signals) sits below the controllers, which read it, as in the loop's chain.
 /// Reading an input file and reading a fixed-length array sit at the bottom with the
 /// error: the URDF loader and every config type use them.
-const ROOMS: [&str; 13] =
-    ["error", "input_file", "fixed_array", "robot", "kinematics", "model", "plant", "signals", "control", "config", "sim", "study", "fmi"];
+/// The axes group (motion) reads the reference's types and sits below the controllers.
+const ROOMS: [&str; 14] =
+    ["error", "input_file", "fixed_array", "robot", "kinematics", "model", "plant", "signals", "motion", "control", "config", "sim", "study", "fmi"];
 
 fn sources(dir: &Path, out: &mut Vec<PathBuf>) {
     for entry in std::fs::read_dir(dir).unwrap() {
@@ -82,7 +83,8 @@ fn the_core_depends_on_no_cli_recording_or_plotting_crate() {
     let manifest = std::fs::read_to_string(root.join("crates/core/Cargo.toml")).unwrap();
     let mut files = Vec::new();
     sources(&root.join("crates/core/src"), &mut files);
-    for krate in ["clap", "rerun", "re_sdk", "plotters", "indicatif", "signal-hook", "signal_hook"] {
+    // nor any async runtime or protocol stack: those live in crates/serve
+    for krate in ["clap", "rerun", "re_sdk", "plotters", "indicatif", "signal-hook", "signal_hook", "tokio", "async-opcua", "opcua"] {
         assert!(!manifest.lines().any(|l| l.trim_start().starts_with(krate)), "crates/core/Cargo.toml depends on {krate}");
         for f in &files {
             assert!(!code(f).contains(&format!("{krate}::")), "{} uses {krate}", f.display());

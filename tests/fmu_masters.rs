@@ -22,24 +22,7 @@ fn bin() -> &'static str {
 /// The venv's python, with FMPy installed.
 fn python() -> &'static Path {
     static PYTHON: OnceLock<PathBuf> = OnceLock::new();
-    PYTHON.get_or_init(|| {
-        let venv = Path::new(env!("CARGO_TARGET_TMPDIR")).join("fmpy-venv");
-        let python = venv.join("bin/python");
-        let has = |py: &Path| {
-            Command::new(py)
-                .args(["-c", &format!("import fmpy, sys; sys.exit(fmpy.__version__ != '{}')", &FMPY[6..])])
-                .status()
-                .is_ok_and(|s| s.success())
-        };
-        if !has(&python) {
-            let made = Command::new("python3").args(["-m", "venv", "--clear"]).arg(&venv).status().expect("python3 runs");
-            assert!(made.success(), "python3 -m venv {}", venv.display());
-            let pip =
-                Command::new(&python).args(["-m", "pip", "install", "--quiet", "--disable-pip-version-check", FMPY]).status().unwrap();
-            assert!(pip.success(), "pip install {FMPY}");
-        }
-        python
-    })
+    PYTHON.get_or_init(|| common::python_with("fmpy-venv", &[FMPY], &format!("import fmpy, sys; sys.exit(fmpy.__version__ != '{}')", &FMPY[6..])))
 }
 
 fn run_json(cmd: &mut Command) -> serde_json::Value {

@@ -11,6 +11,23 @@ pub fn root() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR"))
 }
 
+/// A Python with `packages` (pip specs) installed, in a venv of its own under the
+/// tests' temporary folder, made once and kept while its packages import.
+pub fn python_with(venv_name: &str, packages: &[&str], check_import: &str) -> PathBuf {
+    use std::process::Command;
+    let venv = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join(venv_name);
+    let python = venv.join("bin/python");
+    let has = |py: &PathBuf| Command::new(py).args(["-c", check_import]).status().is_ok_and(|s| s.success());
+    if !has(&python) {
+        let made = Command::new("python3").args(["-m", "venv", "--clear"]).arg(&venv).status().expect("python3 runs");
+        assert!(made.success(), "python3 -m venv {}", venv.display());
+        let pip = Command::new(&python).args(["-m", "pip", "install", "--quiet", "--disable-pip-version-check"]).args(packages).status().unwrap();
+        assert!(pip.success(), "pip install {packages:?}");
+        assert!(has(&python), "{check_import} after pip install {packages:?}");
+    }
+    python
+}
+
 /// Prepares and runs every controller of `s`.
 pub fn run(mut s: Scenario) -> ScenarioReport {
     let model = prepare(&mut s).unwrap();

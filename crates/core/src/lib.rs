@@ -12,6 +12,8 @@
 //! - [`plant`]: the true machine: rapier or the analytic surrogate, motors, encoders,
 //!   delay, watchdog, `[plant]` deviations, and `PlantSession`, the one stepping API;
 //! - [`signals`]: trajectories, their joint-space form, disturbances;
+//! - [`motion`]: the axes group a PLC commands (PLCopen Part 4 states and blocks),
+//!   its jerk-limited moves and motion programs;
 //! - [`control`]: the `Controller` block, its `Registry` (pid, fuzzy_pid,
 //!   computed_torque, adrc, and yours) and the shared feedforward;
 //! - [`config`]: scenario files as typed configs, errors located at their key;
@@ -27,6 +29,7 @@ pub mod fmi;
 mod input_file;
 pub mod kinematics;
 mod model;
+pub mod motion;
 pub mod plant;
 pub mod robot;
 pub mod signals;

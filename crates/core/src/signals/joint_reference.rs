@@ -4,7 +4,7 @@
 use nalgebra::Vector3;
 
 use crate::kinematics::{DeltaKinematics, Unreachable};
-use crate::signals::TrajectorySpec;
+use crate::signals::ReferenceSource;
 
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct JointTargets {
@@ -37,7 +37,7 @@ impl<'a> JointReference<'a> {
         JointReference { kin, memo: [None; 3], next: 0 }
     }
 
-    fn angles_and_rates(&mut self, traj: &TrajectorySpec, t: f64) -> Result<([f64; 3], [f64; 3]), Unreachable> {
+    fn angles_and_rates(&mut self, traj: &dyn ReferenceSource, t: f64) -> Result<([f64; 3], [f64; 3]), Unreachable> {
         let r = traj.sample(t);
         if let Some(m) = self.memo.iter().flatten().find(|m| same_bits(&m.position, &r.position) && same_bits(&m.velocity, &r.velocity)) {
             return Ok((m.theta, m.rate));
@@ -53,7 +53,7 @@ impl<'a> JointReference<'a> {
         Ok((theta, rate))
     }
 
-    pub fn at(&mut self, traj: &TrajectorySpec, t: f64) -> Result<JointTargets, Unreachable> {
+    pub fn at(&mut self, traj: &dyn ReferenceSource, t: f64) -> Result<JointTargets, Unreachable> {
         let (theta, rate) = self.angles_and_rates(traj, t)?;
         let (_, before) = self.angles_and_rates(traj, (t - H).max(0.0))?;
         let (_, after) = self.angles_and_rates(traj, t + H)?;

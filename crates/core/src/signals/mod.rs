@@ -4,11 +4,13 @@
 pub mod disturbance;
 mod joint_reference;
 mod profile;
+mod program;
 mod trajectory;
 
 pub use disturbance::{DisturbanceKind, DisturbanceSpec};
 pub use joint_reference::{JointReference, JointTargets};
 pub use profile::min_jerk;
+pub use program::{BufferMode, ProgramBlock, ProgramSpec, ProgramStep};
 pub use trajectory::{
-    check_spanned, CleaningPassSpec, MinJerkSpec, Pattern, ReferenceSample, SineSpec, SpannedError, StepSpec, TrajectorySpec, WaypointsSpec,
+    check_spanned, CleaningPassSpec, ReferenceSource, MinJerkSpec, Pattern, ReferenceSample, SineSpec, SpannedError, StepSpec, TrajectorySpec, WaypointsSpec,
 };

@@ -5,6 +5,7 @@ use nalgebra::Vector3;
 use serde::{Deserialize, Serialize};
 
 use super::profile::min_jerk;
+use super::program::ProgramSpec;
 
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, Default)]
 #[serde(rename_all = "snake_case")]
@@ -24,6 +25,8 @@ pub enum TrajectorySpec {
     MinJerk(MinJerkSpec),
     Waypoints(WaypointsSpec),
     CleaningPass(CleaningPassSpec),
+    /// The group blocks a PLC sends, each at its time (`motion::ProgramPlayer` plays it).
+    Program(ProgramSpec),
 }
 
 /// The names of the kinds, to read `kind` on its own.
@@ -35,6 +38,7 @@ enum TrajectoryKind {
     MinJerk,
     Waypoints,
     CleaningPass,
+    Program,
 }
 
 /// The paper's step: the reference jumps to `target_mm` at `at_s`.
@@ -128,12 +132,24 @@ pub fn check_spanned(table: toml::Spanned<toml::de::DeValue<'_>>) -> Result<(), 
         TrajectoryKind::MinJerk => MinJerkSpec::deserialize(rest).map(drop),
         TrajectoryKind::Waypoints => WaypointsSpec::deserialize(rest).map(drop),
         TrajectoryKind::CleaningPass => CleaningPassSpec::deserialize(rest).map(drop),
+        TrajectoryKind::Program => ProgramSpec::deserialize(rest).map(drop),
     };
     checked.map_err(|e| (e.span(), e.message().to_string()))
 }
 
 fn one() -> f64 {
     1.0
+}
+
+/// Anything that gives a work-frame reference at any time: a trajectory, an axes group.
+pub trait ReferenceSource {
+    fn sample(&self, t: f64) -> ReferenceSample;
+}
+
+impl ReferenceSource for TrajectorySpec {
+    fn sample(&self, t: f64) -> ReferenceSample {
+        TrajectorySpec::sample(self, t)
+    }
 }
 
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -260,11 +276,13 @@ impl TrajectorySpec {
                     }
                 }
             }
+            TrajectorySpec::Program(program) => return program.validate().map_err(|(k, r)| (format!("trajectory.{k}"), r)),
         }
         Ok(())
     }
 
-    /// Work-frame reference at time t (s).
+    /// Work-frame reference at time t (s). A program's reference comes from the axes
+    /// group that plays it (`sim` does); here it is where the group starts, home at rest.
     pub fn sample(&self, t: f64) -> ReferenceSample {
         match self {
             TrajectorySpec::Step(StepSpec { target_mm, at_s }) => {
@@ -331,6 +349,15 @@ impl TrajectorySpec {
                     segment(end, end_above, t3, *retract_s, t)
                 }
             }
+            TrajectorySpec::Program(_) => ReferenceSample::at_rest(Vector3::zeros()),
+        }
+    }
+
+    /// The program, when this trajectory is one.
+    pub fn program(&self) -> Option<&ProgramSpec> {
+        match self {
+            TrajectorySpec::Program(p) => Some(p),
+            _ => None,
         }
     }
 
@@ -351,6 +378,7 @@ impl TrajectorySpec {
             TrajectorySpec::CleaningPass(CleaningPassSpec { approach_s, lower_s, pass_s, retract_s, .. }) => {
                 Some(approach_s + lower_s + pass_s + retract_s)
             }
+            TrajectorySpec::Program(_) => None,
         }
     }
 

@@ -11,6 +11,6 @@ pub mod metrics;
 mod runner;
 
 pub use cancel::{message as cancel_message, CancelToken};
-pub use closed_loop::{run, RunOutcome};
+pub use closed_loop::{run, ClosedLoop, LoopFault, RunOutcome};
 pub use frame::{Fanout, Frame, Observer};
 pub use runner::{check_plant, check_reachability, prepare, ControllerReport, Observers, Runner, ScenarioReport};
