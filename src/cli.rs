@@ -6,7 +6,7 @@ use std::path::{Path, PathBuf};
 use std::sync::OnceLock;
 
 use crate::bench::BenchCommand;
-use crate::commands::{calibrate, export, fuzzy, kin, model, report, run, sweep, tune, validate};
+use crate::commands::{calibrate, export, fuzzy, kin, model, report, run, serve, sweep, tune, validate};
 use crate::recording::RerunTarget;
 use delta_twin_core::control::Registry;
 use delta_twin_core::plant::{Engine, Formulation, GearCoupling, PhysicsConfig};
@@ -28,6 +28,9 @@ pub enum Command {
     },
     /// Run a scenario headlessly with every controller it compares.
     Run(run::RunArgs),
+    /// Serve the twin as a machine: OPC UA (OPC 40010-1, PLCopen group blocks), in real
+    /// time or in lockstep (docs/commissioning.md).
+    Serve(serve::ServeArgs),
     /// Run the paper's three experiments; write figures and report.md.
     Report {
         /// Output folder (default: out/report).
@@ -228,6 +231,7 @@ pub fn run(cli: Cli) -> Result<()> {
             run::run(run::RunArgs::main_job(RerunTarget::Save(recording)))
         }
         Some(Command::Run(args)) => run::run(args),
+        Some(Command::Serve(args)) => serve::run(args),
         Some(Command::Report { out, json, studies }) => report::run(out, json, &studies),
         Some(Command::Bench { mode, speed }) => crate::bench::run(mode, speed),
         Some(Command::Kin { op }) => kin::run(op),

@@ -11,8 +11,22 @@ use std::path::{Path, PathBuf};
 /// Reading an input file and reading a fixed-length array sit at the bottom with the
 /// error: the URDF loader and every config type use them.
 /// The axes group (motion) reads the reference's types and sits below the controllers.
-const ROOMS: [&str; 14] =
-    ["error", "input_file", "fixed_array", "robot", "kinematics", "model", "plant", "signals", "motion", "control", "config", "sim", "study", "fmi"];
+const ROOMS: [&str; 14] = [
+    "error",
+    "input_file",
+    "fixed_array",
+    "robot",
+    "kinematics",
+    "model",
+    "plant",
+    "signals",
+    "motion",
+    "control",
+    "config",
+    "sim",
+    "study",
+    "fmi",
+];
 
 fn sources(dir: &Path, out: &mut Vec<PathBuf>) {
     for entry in std::fs::read_dir(dir).unwrap() {

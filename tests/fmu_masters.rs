@@ -22,7 +22,9 @@ fn bin() -> &'static str {
 /// The venv's python, with FMPy installed.
 fn python() -> &'static Path {
     static PYTHON: OnceLock<PathBuf> = OnceLock::new();
-    PYTHON.get_or_init(|| common::python_with("fmpy-venv", &[FMPY], &format!("import fmpy, sys; sys.exit(fmpy.__version__ != '{}')", &FMPY[6..])))
+    PYTHON.get_or_init(|| {
+        common::python_with("fmpy-venv", &[FMPY], &format!("import fmpy, sys; sys.exit(fmpy.__version__ != '{}')", &FMPY[6..]))
+    })
 }
 
 fn run_json(cmd: &mut Command) -> serde_json::Value {

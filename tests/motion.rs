@@ -78,7 +78,7 @@ fn each_state_refuses_what_plcopen_does_not_allow_and_says_why() {
 
     // an emergency stop: GroupErrorStop, the drives off at standstill, a reset needed
     g.command(&move_to([-40.0, 0.0, -20.0], BufferMode::Aborting), 2.0).unwrap();
-    g.command(&GroupCommand::SetJet(true), 2.05).unwrap();
+    g.command(&GroupCommand::SetJet { open: true, buffer: BufferMode::Aborting }, 2.05).unwrap();
     g.command(&GroupCommand::EmergencyStop, 2.1).unwrap();
     assert_eq!(g.state(), GroupState::GroupErrorStop);
     assert!(!g.jet_open(), "the stop closes the jet");
@@ -120,7 +120,11 @@ fn the_profiles_match_the_reference_ruckig_package() {
     // from rest, and from motion (an aborting move's start)
     let starts = [
         at_rest(Vector3::zeros()),
-        ReferenceSample { position: Vector3::new(0.01, 0.02, -0.03), velocity: Vector3::new(0.05, -0.1, 0.02), acceleration: Vector3::new(0.5, 0.0, -1.0) },
+        ReferenceSample {
+            position: Vector3::new(0.01, 0.02, -0.03),
+            velocity: Vector3::new(0.05, -0.1, 0.02),
+            acceleration: Vector3::new(0.5, 0.0, -1.0),
+        },
         at_rest(Vector3::new(0.04, 0.0, -0.05)),
     ];
     let targets = [Vector3::new(0.06, -0.03, -0.08), Vector3::new(-0.05, 0.04, -0.01), Vector3::new(0.04, 0.0, -0.0501)];
@@ -205,4 +209,38 @@ fn buffered_moves_chain_and_an_aborting_one_replaces_them() {
     g.tick(t1 + 3.0);
     let end = g.sample(t1 + 3.0).position * 1e3;
     assert!((end - Vector3::new(0.0, -30.0, -20.0)).norm() < 1e-9, "{end:?} {:?}", g.status(t1 + 3.0));
+}
+
+/// The machine `serve` runs, fed the program's blocks at their samples, moves the physics
+/// platform exactly as an offline `run` of the program does.
+#[test]
+fn a_served_machine_fed_the_program_equals_the_offline_run_to_the_bit() {
+    use delta_twin_core::config::Scenario;
+    use delta_twin_core::motion::command_of;
+    use delta_twin_core::sim::{prepare, Machine, MachineSettings};
+    let mut s = Scenario::load(&common::root().join("scenarios/commissioning/cleaning_program.toml")).unwrap();
+    s.duration_s = 3.0;
+    let (_, frames) = common::run_with_frames(s.clone());
+    let offline = &frames[0];
+    let model = prepare(&mut s).unwrap();
+    let program = s.trajectory.program().unwrap().clone();
+    let mut machine = Machine::new(&model, &s, "pid", MachineSettings::default(), false).unwrap();
+    let dt = machine.control_dt();
+    let mut next = 0;
+    for (k, frame) in offline.iter().enumerate() {
+        let t = k as f64 * dt;
+        while let Some(step) = program.steps.get(next).filter(|st| st.at_s <= t + 0.5 * dt) {
+            machine.command(&command_of(step)).unwrap();
+            next += 1;
+        }
+        if k + 1 == offline.len() {
+            break;
+        }
+        machine.step().unwrap();
+        let served = machine.frame();
+        assert_eq!(served.physics_position, frame.physics_position, "sample {k}");
+        assert_eq!(served.voltage_command, frame.voltage_command, "sample {k}");
+    }
+    assert!(next > 10, "the program's blocks were sent");
+    assert!((offline.last().unwrap().physics_position[2] - offline[0].physics_position[2]).abs() > 0.05, "the platform moved");
 }

@@ -9,6 +9,7 @@ pub mod report;
 pub mod report_drivetrain;
 pub mod results;
 pub mod run;
+pub mod serve;
 pub mod sweep;
 pub mod tune;
 pub mod validate;

@@ -21,7 +21,8 @@ pub fn python_with(venv_name: &str, packages: &[&str], check_import: &str) -> Pa
     if !has(&python) {
         let made = Command::new("python3").args(["-m", "venv", "--clear"]).arg(&venv).status().expect("python3 runs");
         assert!(made.success(), "python3 -m venv {}", venv.display());
-        let pip = Command::new(&python).args(["-m", "pip", "install", "--quiet", "--disable-pip-version-check"]).args(packages).status().unwrap();
+        let pip =
+            Command::new(&python).args(["-m", "pip", "install", "--quiet", "--disable-pip-version-check"]).args(packages).status().unwrap();
         assert!(pip.success(), "pip install {packages:?}");
         assert!(has(&python), "{check_import} after pip install {packages:?}");
     }

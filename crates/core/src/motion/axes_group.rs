@@ -61,7 +61,6 @@ pub struct GroupStatus {
     pub jet_open: bool,
     pub drives_on: bool,
     pub error_id: u16,
-    pub error_text: String,
 }
 
 #[derive(Debug, Clone)]
@@ -71,8 +70,11 @@ struct Motion {
     id: u32,
 }
 
+/// A buffered block: a move, or the jet valve switched when the moves before it are done.
 #[derive(Debug, Clone, Copy)]
 struct Queued {
+    /// Some: a SetJet, not a move.
+    jet: Option<bool>,
     target: Vector3<f64>,
     limits: MoveLimits,
     block: &'static str,
@@ -141,8 +143,12 @@ impl<'m> AxesGroup<'m> {
             jet_open: self.jet_open,
             drives_on: self.drives_on,
             error_id: self.error.as_ref().map_or(0, |e| e.0 as u16),
-            error_text: self.error.as_ref().map_or(String::new(), |e| e.1.clone()),
         }
+    }
+
+    /// Why the group is in GroupErrorStop ("" when it is not).
+    pub fn error_text(&self) -> &str {
+        self.error.as_ref().map_or("", |e| e.1.as_str())
     }
 
     /// Advances the state machine to the control sample at `t`: a motion that has ended
@@ -152,11 +158,16 @@ impl<'m> AxesGroup<'m> {
             let end = m.plan.end_s();
             self.rest = m.plan.sample(end);
             self.motion = None;
-            if let Some(next) = self.queue.pop_front() {
+            while let Some(next) = self.queue.pop_front() {
+                if let Some(open) = next.jet {
+                    self.jet_open = open;
+                    continue;
+                }
                 match LinearMove::plan(&self.rest, next.target, &next.limits, end) {
                     Ok(plan) => self.motion = Some(Motion { plan, block: next.block, id: next.id }),
                     Err(e) => self.trip(ErrorId::PlantFault, format!("{} #{}: {}", next.block, next.id, e.0), t),
                 }
+                break;
             }
         }
         if self.motion.is_none() {
@@ -212,7 +223,9 @@ impl<'m> AxesGroup<'m> {
                 _ => return refuse(format!("{in_state}: stop the group first")),
             },
             GroupCommand::Reset => match self.state {
-                GroupErrorStop if self.motion.is_some() => return refuse("MC_GroupReset waits for standstill: the stop is still in progress".into()),
+                GroupErrorStop if self.motion.is_some() => {
+                    return refuse("MC_GroupReset waits for standstill: the stop is still in progress".into())
+                }
                 GroupErrorStop => {
                     self.error = None;
                     self.state = if self.drives_on { GroupStandby } else { GroupDisabled };
@@ -228,24 +241,45 @@ impl<'m> AxesGroup<'m> {
                 }
                 _ => return refuse(in_state),
             },
-            GroupCommand::MoveAbsolute { position_m, limits, buffer } => self.accept_move(None, position_m, limits, buffer, command.name(), t, &in_state)?,
-            GroupCommand::MoveRelative { distance_m, limits, buffer } => self.accept_move(Some(distance_m), distance_m, limits, buffer, command.name(), t, &in_state)?,
+            GroupCommand::MoveAbsolute { position_m, limits, buffer } => {
+                self.accept_move(None, position_m, limits, buffer, command.name(), t, &in_state)?
+            }
+            GroupCommand::MoveRelative { distance_m, limits, buffer } => {
+                self.accept_move(Some(distance_m), distance_m, limits, buffer, command.name(), t, &in_state)?
+            }
             GroupCommand::Stop { deceleration_m_s2, jerk_m_s3 } => {
                 if !matches!(self.state, GroupStandby | GroupMoving | GroupHoming) {
                     return refuse(in_state);
                 }
-                let limits = MoveLimits::from_mm(1.0, deceleration_m_s2 * 1e3, jerk_m_s3 * 1e3)
-                    .map_err(|(k, r)| Refusal::new(RefusalKind::InvalidArgument, format!("{}: {r}", k.replace("acceleration", "deceleration"))))?;
+                let limits = MoveLimits::from_mm(1.0, deceleration_m_s2 * 1e3, jerk_m_s3 * 1e3).map_err(|(k, r)| {
+                    Refusal::new(RefusalKind::InvalidArgument, format!("{}: {r}", k.replace("acceleration", "deceleration")))
+                })?;
                 self.queue.clear();
                 self.stop_at(limits, "MC_GroupStop", t);
                 self.state = GroupStopping;
             }
             GroupCommand::EmergencyStop => self.trip(ErrorId::EmergencyStop, "emergency stop".into(), t),
-            GroupCommand::SetJet(open) => {
+            GroupCommand::SetJet { open, buffer } => {
                 if open && !matches!(self.state, GroupStandby | GroupMoving | GroupHoming) {
                     return refuse(format!("the jet may open only with the group enabled and not stopping, not in {}", self.state.name()));
                 }
-                self.jet_open = open;
+                if buffer == BufferMode::Buffered && self.motion.is_some() {
+                    if self.queue.len() >= self.settings.queue_capacity {
+                        return Err(Refusal::new(
+                            RefusalKind::QueueFull,
+                            format!("{} buffered blocks are waiting already", self.queue.len()),
+                        ));
+                    }
+                    self.queue.push_back(Queued {
+                        jet: Some(open),
+                        target: Vector3::zeros(),
+                        limits: self.settings.homing,
+                        block: "SetJet",
+                        id,
+                    });
+                } else {
+                    self.jet_open = open;
+                }
             }
         }
         self.next_id += 1;
@@ -273,14 +307,19 @@ impl<'m> AxesGroup<'m> {
             .map_err(|(k, r)| Refusal::new(RefusalKind::InvalidArgument, format!("{k}: {r}")))?;
         let queues = buffer == BufferMode::Buffered && self.motion.is_some();
         // where the move starts: after the buffered ones, or here and now
-        let start = if queues { self.queue.back().map_or_else(|| self.motion.as_ref().map(|m| m.plan.target()).unwrap_or_default(), |q| q.target) } else { self.sample(t).position };
+        let start = if queues {
+            let last_move = self.queue.iter().rev().find(|q| q.jet.is_none()).map(|q| q.target);
+            last_move.unwrap_or_else(|| self.motion.as_ref().map(|m| m.plan.target()).unwrap_or_default())
+        } else {
+            self.sample(t).position
+        };
         let target = relative.map_or(value, |d| start + d);
         self.check_target(&start, &target, &limits)?;
         if queues {
             if self.queue.len() >= self.settings.queue_capacity {
                 return Err(Refusal::new(RefusalKind::QueueFull, format!("{} buffered moves are waiting already", self.queue.len())));
             }
-            self.queue.push_back(Queued { target, limits, block, id: self.next_id });
+            self.queue.push_back(Queued { jet: None, target, limits, block, id: self.next_id });
         } else {
             self.queue.clear();
             self.start(target, limits, block, t)?;

@@ -17,13 +17,28 @@ pub enum GroupCommand {
     Home,
     Reset,
     /// To a work-frame position (m).
-    MoveAbsolute { position_m: Vector3<f64>, limits: MoveLimits, buffer: BufferMode },
+    MoveAbsolute {
+        position_m: Vector3<f64>,
+        limits: MoveLimits,
+        buffer: BufferMode,
+    },
     /// By a work-frame distance (m) from the end of the moves before it.
-    MoveRelative { distance_m: Vector3<f64>, limits: MoveLimits, buffer: BufferMode },
+    MoveRelative {
+        distance_m: Vector3<f64>,
+        limits: MoveLimits,
+        buffer: BufferMode,
+    },
     /// To standstill on the path, at the deceleration and jerk given (SI).
-    Stop { deceleration_m_s2: f64, jerk_m_s3: f64 },
+    Stop {
+        deceleration_m_s2: f64,
+        jerk_m_s3: f64,
+    },
     EmergencyStop,
-    SetJet(bool),
+    /// The nozzle's jet valve: at once, or (Buffered) when the moves before it are done.
+    SetJet {
+        open: bool,
+        buffer: BufferMode,
+    },
 }
 
 impl GroupCommand {
@@ -37,7 +52,7 @@ impl GroupCommand {
             GroupCommand::MoveRelative { .. } => "MC_MoveLinearRelative",
             GroupCommand::Stop { .. } => "MC_GroupStop",
             GroupCommand::EmergencyStop => "EmergencyStop",
-            GroupCommand::SetJet(_) => "SetJet",
+            GroupCommand::SetJet { .. } => "SetJet",
         }
     }
 }

@@ -118,7 +118,8 @@ impl LinearMove {
     }
 
     fn sample_profile(&self, local_s: f64) -> ReferenceSample {
-        let (mut p, mut v, mut a) = (DataArrayOrVec::<f64, 3>::new(None, 0.0), DataArrayOrVec::new(None, 0.0), DataArrayOrVec::new(None, 0.0));
+        let (mut p, mut v, mut a) =
+            (DataArrayOrVec::<f64, 3>::new(None, 0.0), DataArrayOrVec::new(None, 0.0), DataArrayOrVec::new(None, 0.0));
         self.trajectory.at_time(local_s, &mut Some(&mut p), &mut Some(&mut v), &mut Some(&mut a), &mut None, &mut None);
         ReferenceSample {
             position: Vector3::new(p[0], p[1], p[2]),

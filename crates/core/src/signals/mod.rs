@@ -12,5 +12,6 @@ pub use joint_reference::{JointReference, JointTargets};
 pub use profile::min_jerk;
 pub use program::{BufferMode, ProgramBlock, ProgramSpec, ProgramStep};
 pub use trajectory::{
-    check_spanned, CleaningPassSpec, ReferenceSource, MinJerkSpec, Pattern, ReferenceSample, SineSpec, SpannedError, StepSpec, TrajectorySpec, WaypointsSpec,
+    check_spanned, CleaningPassSpec, MinJerkSpec, Pattern, ReferenceSample, ReferenceSource, SineSpec, SpannedError, StepSpec,
+    TrajectorySpec, WaypointsSpec,
 };

@@ -48,6 +48,7 @@ pub struct ProgramStep {
     pub acceleration_mm_per_s2: Option<f64>,
     #[serde(default)]
     pub jerk_mm_per_s3: Option<f64>,
+    /// Moves and the jet: start now, or when the moves before are done (the default).
     #[serde(default)]
     pub buffer: BufferMode,
 }

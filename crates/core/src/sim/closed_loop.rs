@@ -25,9 +25,9 @@ use crate::control::{
 };
 use crate::error::{Error, Result};
 use crate::model::DeltaModel;
+use crate::motion::{ErrorId, GroupSettings, ProgramPlayer};
 use crate::plant::{Drive, EncoderLocation, LampClearance, PlantInputs, PlantSession};
 use crate::signals::disturbance;
-use crate::motion::{ErrorId, GroupSettings, ProgramPlayer};
 use crate::signals::{JointReference, JointTargets, ReferenceSource};
 
 #[derive(Debug, Clone, Serialize)]
@@ -64,6 +64,17 @@ pub struct ClosedLoop<'a> {
     braked_at: Option<[f64; 3]>,
     dt_c: f64,
     h: f64,
+}
+
+/// Who drives the motors at a sample.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum DriveMode {
+    /// The scenario's controller closes the servo loops (the drives of the machine).
+    Servo,
+    /// Voltages from a controller outside the twin (on the wire), held to the next sample.
+    External([f64; 3]),
+    /// The drives are off; the holding brakes hold the arms.
+    Off,
 }
 
 /// What stopped a loop: the lamp touched, or the plant's fault.
@@ -103,7 +114,8 @@ impl<'a> ClosedLoop<'a> {
         // a loop on the motor encoder alone may track the arm's reference through the nominal gear
         let compensation = (s.control.backlash_compensation && s.sensors.encoder_location == EncoderLocation::Motor).then(|| {
             // the gear's torque by the nominal statics even where the loop adds no feedforward
-            let torque = TorqueFeedforward::new(model, FeedforwardModel::Statics, s.payload_kg).with_friction(s.control.friction_feedforward);
+            let torque =
+                TorqueFeedforward::new(model, FeedforwardModel::Statics, s.payload_kg).with_friction(s.control.friction_feedforward);
             let home = kin.ik(&kin.home).unwrap_or([0.0; 3]);
             let holding = torque.torque(&home, &[0.0; 3], &[0.0; 3]).unwrap_or([0.0; 3]);
             (BacklashCompensation::new([0, 1, 2].map(|i| context.gear(i)), s.control.backlash_band_nm, holding), torque)
@@ -143,9 +155,8 @@ impl<'a> ClosedLoop<'a> {
     /// The control sample at `t`: reads the sensors, runs the controller against
     /// `source`'s reference, and returns what the loop knows. `jet_open` is the nozzle
     /// valve a PLC switches (None: open while the reference is over the lamp, as a
-    /// scenario's jet is). With `drives_on` false the controller's output is not applied
-    /// and the holding brakes hold the arms where they were.
-    pub fn sample(&mut self, t: f64, source: &dyn ReferenceSource, jet_open: Option<bool>, drives_on: bool) -> Result<Frame> {
+    /// scenario's jet is). `drive` says whose voltage reaches the motors.
+    pub fn sample(&mut self, t: f64, source: &dyn ReferenceSource, jet_open: Option<bool>, drive: DriveMode) -> Result<Frame> {
         let (model, s, dt_c) = (self.model, self.s, self.dt_c);
         // sensors → FK
         let out = self.session.outputs();
@@ -189,13 +200,20 @@ impl<'a> ClosedLoop<'a> {
         }
         let jet = jet_open.unwrap_or_else(|| s.lamp.as_ref().is_some_and(|l| l.is_below(&r.position)));
         let (dist_tau, dist_force) = disturbance::sample(&s.disturbances, t, jet);
-        let drive = if drives_on {
-            self.braked_at = None;
-            Drive::Voltage(voltage)
-        } else {
-            let at = *self.braked_at.get_or_insert(out.theta_rad);
-            Drive::JointTorque(self.brake_torque(&at, &out.theta_rad, &rate))
+        let drive = match drive {
+            DriveMode::Servo => Drive::Voltage(voltage),
+            DriveMode::External(v) => {
+                voltage = v;
+                Drive::Voltage(v)
+            }
+            DriveMode::Off => {
+                let at = *self.braked_at.get_or_insert(out.theta_rad);
+                Drive::JointTorque(self.brake_torque(&at, &out.theta_rad, &rate))
+            }
         };
+        if !matches!(drive, Drive::JointTorque(_)) {
+            self.braked_at = None;
+        }
         self.inputs = PlantInputs { drive, load_torque_nm: dist_tau, platform_force_n: dist_force.into() };
 
         let clearance = self.lamp.as_ref().map(|l| l.clearance_m(self.session.plant()));
@@ -284,9 +302,10 @@ pub fn run(model: &DeltaModel, s: &Scenario, name: &str, observer: &mut dyn Obse
                     reason: format!("refused at t = {t:.3} s: {refusal}"),
                 })?;
                 let group = p.group();
-                closed.sample(t, group, Some(group.jet_open()), group.drives_on())?
+                let drive = if group.drives_on() { DriveMode::Servo } else { DriveMode::Off };
+                closed.sample(t, group, Some(group.jet_open()), drive)?
             }
-            None => closed.sample(t, &s.trajectory, None, true)?,
+            None => closed.sample(t, &s.trajectory, None, DriveMode::Servo)?,
         };
         observer.observe(model, closed.session().plant(), &frame);
         last_t = t;

@@ -7,10 +7,13 @@
 mod cancel;
 mod closed_loop;
 mod frame;
+mod machine;
 pub mod metrics;
+pub mod realtime;
 mod runner;
 
 pub use cancel::{message as cancel_message, CancelToken};
-pub use closed_loop::{run, ClosedLoop, LoopFault, RunOutcome};
+pub use closed_loop::{run, ClosedLoop, DriveMode, LoopFault, RunOutcome};
 pub use frame::{Fanout, Frame, Observer};
+pub use machine::{Machine, MachineSettings, MachineState};
 pub use runner::{check_plant, check_reachability, prepare, ControllerReport, Observers, Runner, ScenarioReport};

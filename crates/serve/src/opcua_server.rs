@@ -1,0 +1,555 @@
+//! The OPC UA server (async-opcua: pure Rust, tokio, RustCrypto for the security
+//! policies, maintained by the FreeOpcUa project): the machine's information model,
+//! organised as OPC 40010-1 (Robotics) describes a motion device system, the PLCopen
+//! group blocks as methods, and the security the machine needs.
+//!
+//! The model uses 40010-1's structure and browse names (MotionDeviceSystem,
+//! MotionDevices, Axes with ParameterSet/ActualPosition and ActualSpeed, PowerTrains with
+//! Motor and Gear, SafetyStates with EmergencyStop) as plain objects and variables: the
+//! companion's type nodes are not loaded, so a client browses by name, not by type.
+
+use std::collections::BTreeSet;
+use std::path::PathBuf;
+use std::sync::{Arc, Mutex};
+use std::time::Duration;
+
+use async_trait::async_trait;
+use delta_twin_core::motion::{BufferMode, GroupCommand, MoveLimits, RefusalKind};
+use delta_twin_core::sim::MachineState;
+use nalgebra::Vector3;
+use opcua::crypto::SecurityPolicy;
+use opcua::nodes::AccessLevel;
+use opcua::server::address_space::{MethodBuilder, ObjectBuilder, VariableBuilder};
+use opcua::server::authenticator::{AuthManager, Password, UserToken};
+use opcua::server::diagnostics::NamespaceMetadata;
+use opcua::server::node_manager::memory::{simple_node_manager, SimpleNodeManager};
+use opcua::server::{ServerBuilder, ServerEndpoint, ServerHandle, ServerUserToken, ANONYMOUS_USER_TOKEN_ID};
+use opcua::types::{
+    DataTypeId, DataValue, Error as UaError, MessageSecurityMode, NodeId, ObjectId, QualifiedName, StatusCode, UAString, UserTokenPolicy,
+    UserTokenType, Variant,
+};
+
+use crate::machine_thread::{Answer, MachineLink, Request};
+use crate::users::{Role, Users};
+
+pub const NAMESPACE: &str = "urn:delta-twin:machine";
+
+/// Where and how the server listens.
+#[derive(Debug, Clone)]
+pub struct OpcUaOptions {
+    pub host: String,
+    pub port: u16,
+    pub pki_dir: PathBuf,
+    pub users: Users,
+    /// An endpoint without security (loopback only, anonymous may read).
+    pub allow_unsecured: bool,
+}
+
+/// Users and roles: observers read, operators also call and write, anonymous reads
+/// only and only where an unsecured endpoint was asked for.
+struct TwinAuth {
+    users: Users,
+}
+
+#[async_trait]
+impl AuthManager for TwinAuth {
+    async fn authenticate_anonymous_token(&self, endpoint: &ServerEndpoint) -> Result<(), UaError> {
+        if endpoint.user_token_ids.contains(ANONYMOUS_USER_TOKEN_ID) {
+            Ok(())
+        } else {
+            Err(UaError::new(StatusCode::BadIdentityTokenRejected, "anonymous sessions are not allowed on this endpoint"))
+        }
+    }
+
+    async fn authenticate_username_identity_token(
+        &self,
+        _: &ServerEndpoint,
+        username: &str,
+        password: &Password,
+    ) -> Result<UserToken, UaError> {
+        match self.users.check(username, password.get()) {
+            Some(_) => Ok(UserToken(username.to_string())),
+            None => {
+                log::warn!("refused user {username:?}: unknown user or wrong password");
+                Err(UaError::new(StatusCode::BadUserAccessDenied, "unknown user or wrong password"))
+            }
+        }
+    }
+
+    fn effective_user_access_level(&self, token: &UserToken, level: AccessLevel, _: &NodeId) -> AccessLevel {
+        if self.users.role(&token.0) == Some(Role::Operator) {
+            level
+        } else {
+            level - AccessLevel::CURRENT_WRITE
+        }
+    }
+
+    fn is_user_executable(&self, token: &UserToken, _: &NodeId) -> bool {
+        self.users.role(&token.0) == Some(Role::Operator)
+    }
+
+    fn user_token_policies(&self, endpoint: &ServerEndpoint) -> Vec<UserTokenPolicy> {
+        let mut out = Vec::new();
+        if endpoint.user_token_ids.contains(ANONYMOUS_USER_TOKEN_ID) {
+            out.push(UserTokenPolicy {
+                policy_id: UAString::from("anonymous"),
+                token_type: UserTokenType::Anonymous,
+                issued_token_type: UAString::null(),
+                issuer_endpoint_url: UAString::null(),
+                security_policy_uri: UAString::null(),
+            });
+        }
+        if !self.users.is_empty() {
+            out.push(UserTokenPolicy {
+                policy_id: opcua::server::authenticator::user_pass_security_policy_id(endpoint),
+                token_type: UserTokenType::UserName,
+                issued_token_type: UAString::null(),
+                issuer_endpoint_url: UAString::null(),
+                // a password sent on the unsecured endpoint is still encrypted
+                security_policy_uri: if endpoint.security_policy == SecurityPolicy::None.to_string() {
+                    UAString::from(SecurityPolicy::Basic256Sha256.to_uri())
+                } else {
+                    UAString::null()
+                },
+            });
+        }
+        out
+    }
+}
+
+/// Builds the server: endpoints, certificates, users, the information model.
+pub fn build(link: Arc<MachineLink>, options: &OpcUaOptions) -> Result<(opcua::server::Server, ServerHandle), String> {
+    let user_ids: Vec<String> = options.users.names().cloned().collect();
+    let mut builder = ServerBuilder::new()
+        .application_name("delta-twin")
+        .application_uri("urn:delta-twin:server")
+        .product_uri("urn:delta-twin")
+        .create_sample_keypair(true)
+        .certificate_path("own/cert.der")
+        .private_key_path("private/private.pem")
+        .pki_dir(options.pki_dir.clone())
+        .trust_client_certs(false)
+        .host(options.host.clone())
+        .port(options.port)
+        .discovery_urls(vec!["/".to_owned()])
+        .with_authenticator(Arc::new(TwinAuth { users: options.users.clone() }))
+        .with_node_manager(simple_node_manager(
+            NamespaceMetadata { namespace_uri: NAMESPACE.to_owned(), ..Default::default() },
+            "delta-twin",
+        ));
+    for name in &user_ids {
+        builder =
+            builder.add_user_token(name.clone(), ServerUserToken::user_pass(name.clone(), String::from("(checked by the users file)")));
+    }
+    builder = builder
+        .add_endpoint(
+            "basic256sha256",
+            ServerEndpoint::new("/", SecurityPolicy::Basic256Sha256, MessageSecurityMode::SignAndEncrypt, &user_ids),
+        )
+        .add_endpoint(
+            "aes256sha256rsapss",
+            ServerEndpoint::new("/", SecurityPolicy::Aes256Sha256RsaPss, MessageSecurityMode::SignAndEncrypt, &user_ids),
+        )
+        .default_endpoint("basic256sha256");
+    if options.allow_unsecured {
+        let mut ids = user_ids.clone();
+        ids.push(ANONYMOUS_USER_TOKEN_ID.to_string());
+        builder = builder.add_endpoint("none", ServerEndpoint::new("/", SecurityPolicy::None, MessageSecurityMode::None, &ids));
+    }
+    let (server, handle) = builder.build().map_err(|e| format!("the OPC UA server: {e}"))?;
+    let manager = handle.node_managers().get_of_type::<SimpleNodeManager>().ok_or("the OPC UA server has no node manager")?;
+    let ns = handle.get_namespace_index(NAMESPACE).ok_or("the OPC UA namespace is missing")?;
+    InformationModel { ns, manager: &manager, link, last_refusal: Arc::new(Mutex::new(String::new())) }.add();
+    Ok((server, handle))
+}
+
+struct InformationModel<'m> {
+    ns: u16,
+    manager: &'m Arc<SimpleNodeManager>,
+    link: Arc<MachineLink>,
+    last_refusal: Arc<Mutex<String>>,
+}
+
+fn deg(x: f64) -> Variant {
+    Variant::Double(x.to_degrees())
+}
+
+fn mm(x: f64) -> Variant {
+    Variant::Double(x * 1e3)
+}
+
+impl InformationModel<'_> {
+    fn id(&self, path: &str) -> NodeId {
+        NodeId::new(self.ns, path.to_string())
+    }
+
+    fn object(&self, path: &str, name: &str, parent: &NodeId) -> NodeId {
+        let id = self.id(path);
+        let space = self.manager.address_space();
+        let mut space = space.write();
+        ObjectBuilder::new(&id, QualifiedName::new(self.ns, name), name).component_of(parent.clone()).insert(&mut *space);
+        id
+    }
+
+    /// A variable read from the machine's state at every read and sampling.
+    fn variable(
+        &self,
+        parent: &NodeId,
+        path: &str,
+        name: &str,
+        data_type: DataTypeId,
+        initial: Variant,
+        read: impl Fn(&MachineState) -> Variant + Send + Sync + 'static,
+    ) {
+        let id = self.id(path);
+        {
+            let space = self.manager.address_space();
+            let mut space = space.write();
+            VariableBuilder::new(&id, QualifiedName::new(self.ns, name), name)
+                .data_type(data_type)
+                .value(initial)
+                .component_of(parent.clone())
+                .insert(&mut *space);
+        }
+        let link = self.link.clone();
+        self.manager.inner().add_read_callback(id, move |_, _, _| Ok(DataValue::new_now(read(&link.state()))));
+    }
+
+    fn add(self) {
+        let ns = self.ns;
+        let objects: NodeId = ObjectId::ObjectsFolder.into();
+        let device_set = self.object("DeviceSet", "DeviceSet", &objects);
+        let system = self.object("DeltaTwin", "MotionDeviceSystem", &device_set);
+        let devices = self.object("DeltaTwin.MotionDevices", "MotionDevices", &system);
+        let delta = self.object("DeltaTwin.MotionDevices.Delta", "Delta", &devices);
+        let axes = self.object("Delta.Axes", "Axes", &delta);
+        let trains = self.object("Delta.PowerTrains", "PowerTrains", &delta);
+        for i in 0..3 {
+            let n = i + 1;
+            let axis = self.object(&format!("Delta.Axes.Axis{n}"), &format!("Axis{n}"), &axes);
+            let params = self.object(&format!("Delta.Axes.Axis{n}.ParameterSet"), "ParameterSet", &axis);
+            let p = |name: &str| format!("Delta.Axes.Axis{n}.ParameterSet.{name}");
+            self.variable(&params, &p("ActualPosition"), "ActualPosition", DataTypeId::Double, Variant::Double(0.0), move |s| {
+                deg(s.axis_position_rad[i])
+            });
+            self.variable(&params, &p("ActualSpeed"), "ActualSpeed", DataTypeId::Double, Variant::Double(0.0), move |s| {
+                deg(s.axis_speed_rad_s[i])
+            });
+            let train = self.object(&format!("Delta.PowerTrains.PowerTrain{n}"), &format!("PowerTrain{n}"), &trains);
+            let motor = self.object(&format!("Delta.PowerTrains.PowerTrain{n}.Motor"), "Motor", &train);
+            let mp = self.object(&format!("Delta.PowerTrains.PowerTrain{n}.Motor.ParameterSet"), "ParameterSet", &motor);
+            let q = |name: &str| format!("Delta.PowerTrains.PowerTrain{n}.Motor.ParameterSet.{name}");
+            self.variable(&mp, &q("MotorCurrent"), "MotorCurrent", DataTypeId::Double, Variant::Double(0.0), move |s| {
+                Variant::Double(s.motor_current_a[i])
+            });
+            self.variable(&mp, &q("MotorVoltage"), "MotorVoltage", DataTypeId::Double, Variant::Double(0.0), move |s| {
+                Variant::Double(s.voltage_v[i])
+            });
+            self.variable(
+                &mp,
+                &q("MotorAngle"),
+                "MotorAngle",
+                DataTypeId::Double,
+                Variant::Double(0.0),
+                move |s| deg(s.motor_angle_rad[i]),
+            );
+            self.variable(&mp, &q("EncoderCounts"), "EncoderCounts", DataTypeId::Int64, Variant::Int64(0), move |s| {
+                Variant::Int64(s.motor_encoder_counts[i])
+            });
+            self.variable(&mp, &q("ArmEncoderCounts"), "ArmEncoderCounts", DataTypeId::Int64, Variant::Int64(0), move |s| {
+                s.arm_encoder_counts.map_or(Variant::Empty, |c| Variant::Int64(c[i]))
+            });
+            let gear = self.object(&format!("Delta.PowerTrains.PowerTrain{n}.Gear"), "Gear", &train);
+            let gp = self.object(&format!("Delta.PowerTrains.PowerTrain{n}.Gear.ParameterSet"), "ParameterSet", &gear);
+            self.variable(
+                &gp,
+                &format!("Delta.PowerTrains.PowerTrain{n}.Gear.ParameterSet.GearTorque"),
+                "GearTorque",
+                DataTypeId::Double,
+                Variant::Double(0.0),
+                move |s| Variant::Double(s.gear_torque_nm[i]),
+            );
+        }
+        let platform = self.object("Delta.Platform", "Platform", &delta);
+        for (k, axis) in ["X", "Y", "Z"].into_iter().enumerate() {
+            self.variable(&platform, &format!("Delta.Platform.{axis}"), axis, DataTypeId::Double, Variant::Double(0.0), move |s| {
+                mm(s.platform_fk_m[k])
+            });
+            self.variable(
+                &platform,
+                &format!("Delta.Platform.Reference{axis}"),
+                &format!("Reference{axis}"),
+                DataTypeId::Double,
+                Variant::Double(0.0),
+                move |s| mm(s.reference_m[k]),
+            );
+            self.variable(
+                &platform,
+                &format!("Delta.Platform.Physics{axis}"),
+                &format!("Physics{axis}"),
+                DataTypeId::Double,
+                Variant::Double(0.0),
+                move |s| mm(s.platform_m[k]),
+            );
+        }
+        let safety = self.object("DeltaTwin.SafetyStates", "SafetyStates", &system);
+        let safety_state = self.object("DeltaTwin.SafetyStates.SafetyState", "SafetyState", &safety);
+        let sp = self.object("DeltaTwin.SafetyStates.SafetyState.ParameterSet", "ParameterSet", &safety_state);
+        self.variable(&sp, "SafetyState.EmergencyStop", "EmergencyStop", DataTypeId::Boolean, Variant::Boolean(false), |s| {
+            Variant::Boolean(s.error_id == 1)
+        });
+        self.variable(&sp, "SafetyState.DrivesOn", "DrivesOn", DataTypeId::Boolean, Variant::Boolean(false), |s| {
+            Variant::Boolean(s.drives_on)
+        });
+
+        let group = self.object("AxesGroup", "AxesGroup", &system);
+        self.variable(&group, "AxesGroup.GroupState", "GroupState", DataTypeId::String, Variant::from("GroupDisabled"), |s| {
+            Variant::from(s.group_state.name())
+        });
+        self.variable(&group, "AxesGroup.GroupStateCode", "GroupStateCode", DataTypeId::Byte, Variant::Byte(0), |s| {
+            Variant::Byte(s.group_state.code())
+        });
+        self.variable(&group, "AxesGroup.ActiveCommand", "ActiveCommand", DataTypeId::String, Variant::from(""), |s| {
+            Variant::from(s.active_command)
+        });
+        self.variable(&group, "AxesGroup.ActiveCommandId", "ActiveCommandId", DataTypeId::UInt32, Variant::UInt32(0), |s| {
+            Variant::UInt32(s.active_id)
+        });
+        self.variable(&group, "AxesGroup.Progress", "Progress", DataTypeId::Double, Variant::Double(0.0), |s| Variant::Double(s.progress));
+        self.variable(&group, "AxesGroup.Queued", "Queued", DataTypeId::UInt32, Variant::UInt32(0), |s| Variant::UInt32(s.queued as u32));
+        self.variable(&group, "AxesGroup.ErrorID", "ErrorID", DataTypeId::UInt16, Variant::UInt16(0), |s| Variant::UInt16(s.error_id));
+        self.variable(&group, "AxesGroup.SimulatedTime", "SimulatedTime", DataTypeId::Double, Variant::Double(0.0), |s| {
+            Variant::Double(s.t_s)
+        });
+        self.variable(&group, "AxesGroup.Sample", "Sample", DataTypeId::UInt64, Variant::UInt64(0), |s| Variant::UInt64(s.sample));
+        self.variable(&group, "AxesGroup.Overruns", "Overruns", DataTypeId::UInt64, Variant::UInt64(0), |s| {
+            Variant::UInt64(s.figures.overruns)
+        });
+        self.variable(&group, "AxesGroup.JitterP99", "JitterP99", DataTypeId::Double, Variant::Double(0.0), |s| {
+            Variant::Double(s.figures.jitter_p99_us)
+        });
+        self.variable(&group, "AxesGroup.JitterMax", "JitterMax", DataTypeId::Double, Variant::Double(0.0), |s| {
+            Variant::Double(s.figures.jitter_max_us)
+        });
+        self.variable(&group, "AxesGroup.ComputeP99", "ComputeP99", DataTypeId::Double, Variant::Double(0.0), |s| {
+            Variant::Double(s.figures.compute_p99_us)
+        });
+        self.variable(&group, "AxesGroup.AchievedSpeed", "AchievedSpeed", DataTypeId::Double, Variant::Double(0.0), |s| {
+            Variant::Double(s.figures.achieved_speed)
+        });
+        // the jet valve: a digital output the operator writes
+        let jet = self.id("AxesGroup.JetOpen");
+        {
+            let space = self.manager.address_space();
+            let mut space = space.write();
+            VariableBuilder::new(&jet, QualifiedName::new(self.ns, "JetOpen"), "JetOpen")
+                .data_type(DataTypeId::Boolean)
+                .value(false)
+                .access_level(AccessLevel::CURRENT_READ | AccessLevel::CURRENT_WRITE)
+                .user_access_level(AccessLevel::CURRENT_READ | AccessLevel::CURRENT_WRITE)
+                .component_of(group.clone())
+                .insert(&mut *space);
+        }
+        let link = self.link.clone();
+        self.manager.inner().add_read_callback(jet.clone(), move |_, _, _| Ok(DataValue::new_now(link.state().jet_open)));
+        let link = self.link.clone();
+        self.manager.inner().add_write_callback(jet, move |value, _| match value.value {
+            Some(Variant::Boolean(open)) => status_of(ask(&link, GroupCommand::SetJet { open, buffer: BufferMode::Aborting }).map(drop)),
+            _ => StatusCode::BadTypeMismatch,
+        });
+        let refusal = self.last_refusal.clone();
+        self.variable(&group, "AxesGroup.ErrorText", "ErrorText", DataTypeId::String, Variant::from(""), |_| Variant::Empty);
+        let link = self.link.clone();
+        let error_text = Arc::new(Mutex::new(String::new()));
+        {
+            let error_text = error_text.clone();
+            self.manager.inner().add_read_callback(self.id("AxesGroup.ErrorText"), move |_, _, _| {
+                let mut text = error_text.lock().unwrap_or_else(|e| e.into_inner());
+                for e in link.events() {
+                    *text = e.text().to_string();
+                }
+                if link.state().error_id == 0 {
+                    text.clear();
+                }
+                Ok(DataValue::new_now(Variant::from(text.clone())))
+            });
+        }
+        self.variable(&group, "AxesGroup.LastRefusal", "LastRefusal", DataTypeId::String, Variant::from(""), |_| Variant::Empty);
+        {
+            let refusal = refusal.clone();
+            self.manager.inner().add_read_callback(self.id("AxesGroup.LastRefusal"), move |_, _, _| {
+                Ok(DataValue::new_now(Variant::from(refusal.lock().unwrap_or_else(|e| e.into_inner()).clone())))
+            });
+        }
+        self.methods(&group, ns);
+    }
+
+    fn method(
+        &self,
+        parent: &NodeId,
+        name: &str,
+        inputs: &[(&str, DataTypeId)],
+        outputs: &[(&str, DataTypeId)],
+        call: impl Fn(&[Variant]) -> Result<Vec<Variant>, StatusCode> + Send + Sync + 'static,
+    ) {
+        let id = self.id(&format!("AxesGroup.{name}"));
+        {
+            let space = self.manager.address_space();
+            let mut space = space.write();
+            let mut b = MethodBuilder::new(&id, QualifiedName::new(self.ns, name), name)
+                .component_of(parent.clone())
+                .executable(true)
+                .user_executable(true);
+            if !inputs.is_empty() {
+                let args: Vec<_> = inputs.iter().map(|(n, t)| (*n, *t).into()).collect();
+                b = b.input_args(&mut *space, &self.id(&format!("AxesGroup.{name}.InputArguments")), &args);
+            }
+            if !outputs.is_empty() {
+                let args: Vec<_> = outputs.iter().map(|(n, t)| (*n, *t).into()).collect();
+                b = b.output_args(&mut *space, &self.id(&format!("AxesGroup.{name}.OutputArguments")), &args);
+            }
+            b.insert(&mut *space);
+        }
+        self.manager.inner().add_method_callback(id, call);
+    }
+
+    fn methods(&self, group: &NodeId, _ns: u16) {
+        let simple = |command: GroupCommand| {
+            let link = self.link.clone();
+            let refusal = self.last_refusal.clone();
+            move |_: &[Variant]| ask_noting(&link, &refusal, command).map(|_| Vec::new())
+        };
+        self.method(group, "MC_GroupEnable", &[], &[], simple(GroupCommand::Enable));
+        self.method(group, "MC_GroupDisable", &[], &[], simple(GroupCommand::Disable));
+        self.method(group, "MC_GroupHome", &[], &[], simple(GroupCommand::Home));
+        self.method(group, "MC_GroupReset", &[], &[], simple(GroupCommand::Reset));
+        self.method(group, "EmergencyStop", &[], &[], simple(GroupCommand::EmergencyStop));
+        for (name, relative) in [("MC_MoveLinearAbsolute", false), ("MC_MoveLinearRelative", true)] {
+            let link = self.link.clone();
+            let refusal = self.last_refusal.clone();
+            let inputs = [
+                ("X", DataTypeId::Double),
+                ("Y", DataTypeId::Double),
+                ("Z", DataTypeId::Double),
+                ("Velocity", DataTypeId::Double),
+                ("Acceleration", DataTypeId::Double),
+                ("Jerk", DataTypeId::Double),
+                ("BufferMode", DataTypeId::UInt32),
+            ];
+            self.method(group, name, &inputs, &[("CommandId", DataTypeId::UInt32)], move |args| {
+                let v = doubles(args, 6)?;
+                let buffer = buffer_mode(args.get(6))?;
+                let limits = MoveLimits::from_mm(v[3], v[4], v[5]).map_err(|_| StatusCode::BadInvalidArgument)?;
+                let p = Vector3::new(v[0], v[1], v[2]) * 1e-3;
+                let command = if relative {
+                    GroupCommand::MoveRelative { distance_m: p, limits, buffer }
+                } else {
+                    GroupCommand::MoveAbsolute { position_m: p, limits, buffer }
+                };
+                ask_noting(&link, &refusal, command).map(|id| vec![Variant::UInt32(id)])
+            });
+        }
+        let link = self.link.clone();
+        let refusal = self.last_refusal.clone();
+        self.method(group, "MC_GroupStop", &[("Deceleration", DataTypeId::Double), ("Jerk", DataTypeId::Double)], &[], move |args| {
+            let v = doubles(args, 2)?;
+            if !(v[0] > 0.0) || !(v[1] > 0.0) || !v[0].is_finite() || !v[1].is_finite() {
+                return Err(StatusCode::BadInvalidArgument);
+            }
+            ask_noting(&link, &refusal, GroupCommand::Stop { deceleration_m_s2: v[0] * 1e-3, jerk_m_s3: v[1] * 1e-3 }).map(|_| Vec::new())
+        });
+        let link = self.link.clone();
+        let refusal = self.last_refusal.clone();
+        self.method(group, "SetJet", &[("Open", DataTypeId::Boolean), ("BufferMode", DataTypeId::UInt32)], &[], move |args| {
+            let Some(Variant::Boolean(open)) = args.first() else {
+                return Err(StatusCode::BadTypeMismatch);
+            };
+            let buffer = buffer_mode(args.get(1))?;
+            ask_noting(&link, &refusal, GroupCommand::SetJet { open: *open, buffer }).map(|_| Vec::new())
+        });
+        let link = self.link.clone();
+        self.method(
+            group,
+            "MC_GroupReadActualPosition",
+            &[],
+            &[("X", DataTypeId::Double), ("Y", DataTypeId::Double), ("Z", DataTypeId::Double)],
+            move |_| {
+                let s = link.state();
+                Ok(s.platform_fk_m.iter().map(|x| mm(*x)).collect())
+            },
+        );
+        let link = self.link.clone();
+        self.method(group, "Heartbeat", &[], &[], move |_| {
+            link.tell(Request::Heartbeat);
+            Ok(Vec::new())
+        });
+        let link = self.link.clone();
+        self.method(group, "Step", &[("Samples", DataTypeId::UInt32)], &[("Sample", DataTypeId::UInt64)], move |args| {
+            let Some(Variant::UInt32(n)) = args.first() else {
+                return Err(StatusCode::BadTypeMismatch);
+            };
+            if !link.lockstep {
+                return Err(StatusCode::BadInvalidState);
+            }
+            match link.ask(Request::Step(*n as u64), Duration::from_secs(600)) {
+                Ok(Answer::Stepped(k)) => Ok(vec![Variant::UInt64(k)]),
+                _ => Err(StatusCode::BadInternalError),
+            }
+        });
+    }
+}
+
+fn doubles(args: &[Variant], n: usize) -> Result<Vec<f64>, StatusCode> {
+    if args.len() < n {
+        return Err(StatusCode::BadArgumentsMissing);
+    }
+    args[..n]
+        .iter()
+        .map(|a| match a {
+            Variant::Double(x) if x.is_finite() => Ok(*x),
+            Variant::Double(_) => Err(StatusCode::BadInvalidArgument),
+            _ => Err(StatusCode::BadTypeMismatch),
+        })
+        .collect()
+}
+
+fn buffer_mode(arg: Option<&Variant>) -> Result<BufferMode, StatusCode> {
+    match arg {
+        None | Some(Variant::UInt32(0)) => Ok(BufferMode::Aborting),
+        Some(Variant::UInt32(1)) => Ok(BufferMode::Buffered),
+        Some(Variant::UInt32(_)) => Err(StatusCode::BadOutOfRange),
+        Some(_) => Err(StatusCode::BadTypeMismatch),
+    }
+}
+
+fn ask(link: &MachineLink, command: GroupCommand) -> Result<u32, (StatusCode, String)> {
+    match link.ask(Request::Command(command), Duration::from_secs(5)) {
+        Ok(Answer::Accepted(id)) => Ok(id),
+        Ok(Answer::Refused(r)) => {
+            let code = match r.kind {
+                RefusalKind::InvalidState => StatusCode::BadInvalidState,
+                RefusalKind::OutOfRange => StatusCode::BadOutOfRange,
+                RefusalKind::InvalidArgument => StatusCode::BadInvalidArgument,
+                RefusalKind::QueueFull => StatusCode::BadTooManyOperations,
+            };
+            Err((code, format!("{}: {}", command.name(), r.reason)))
+        }
+        Ok(Answer::Stepped(_)) => Err((StatusCode::BadInternalError, "unexpected answer".into())),
+        Err(e) => Err((StatusCode::BadTimeout, e)),
+    }
+}
+
+/// Asks, and keeps a refusal's reason where a client reads it (AxesGroup.LastRefusal).
+fn ask_noting(link: &MachineLink, last: &Mutex<String>, command: GroupCommand) -> Result<u32, StatusCode> {
+    ask(link, command).map_err(|(code, reason)| {
+        log::warn!("refused {reason}");
+        *last.lock().unwrap_or_else(|e| e.into_inner()) = reason;
+        code
+    })
+}
+
+fn status_of(r: Result<(), (StatusCode, String)>) -> StatusCode {
+    r.map_or_else(|(c, _)| c, |()| StatusCode::Good)
+}
+
+pub type EndpointIds = BTreeSet<String>;

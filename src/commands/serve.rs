@@ -1,0 +1,207 @@
+//! `delta-twin serve`: the twin as a machine on the wire. The scenario gives the machine
+//! (model, plant, drivetrain, sensors) and its drives' controller; a PLC commands it over
+//! OPC UA. The loop runs on its own thread, paced by the wall clock or in lockstep.
+
+use std::io::BufRead;
+use std::net::IpAddr;
+use std::path::PathBuf;
+use std::sync::atomic::Ordering;
+use std::time::{Duration, Instant};
+
+use delta_twin_core::config::Scenario;
+use delta_twin_core::motion::GroupSettings;
+use delta_twin_core::sim::realtime::LoopFigures;
+use delta_twin_core::sim::{prepare, Machine, MachineSettings};
+use delta_twin_core::{Error, Result};
+use delta_twin_serve::{Clock, OpcUaOptions, Users};
+use serde::Serialize;
+
+#[derive(clap::Args, Debug)]
+pub struct ServeArgs {
+    /// The machine's scenario (its trajectory is not used; the PLC sends the motion).
+    pub scenario: Option<PathBuf>,
+    /// The drives' controller kind (default: the scenario's first in `compare`).
+    #[arg(long)]
+    pub controller: Option<String>,
+    /// Simulated seconds per wall-clock second.
+    #[arg(long, default_value_t = 1.0)]
+    pub speed: f64,
+    /// Simulated time advances only when a client calls AxesGroup.Step(n).
+    #[arg(long)]
+    pub lockstep: bool,
+    /// The address the OPC UA server listens on.
+    #[arg(long, default_value = "127.0.0.1")]
+    pub host: String,
+    #[arg(long, default_value_t = 4840)]
+    pub port: u16,
+    /// The users file (TOML: name, role observer|operator, password_argon2).
+    #[arg(long)]
+    pub users: Option<PathBuf>,
+    /// The PKI folder: own/ and private/ (made on first start), trusted/ and rejected/.
+    #[arg(long, default_value = "pki")]
+    pub pki: PathBuf,
+    /// Also offer an endpoint without security (loopback only; anonymous may read).
+    #[arg(long)]
+    pub allow_unsecured: bool,
+    /// Stop the machine (GroupErrorStop) when the commanding client calls no
+    /// AxesGroup.Heartbeat for this long (simulated seconds).
+    #[arg(long)]
+    pub heartbeat_timeout_s: Option<f64>,
+    /// Serve for this many wall-clock seconds, then stop (default: until Ctrl-C).
+    #[arg(long)]
+    pub for_s: Option<f64>,
+    /// Read a password on standard input and print its Argon2id hash for a users file.
+    #[arg(long)]
+    pub hash_password: bool,
+    #[arg(long)]
+    pub json: bool,
+}
+
+#[derive(Debug, Serialize)]
+struct Summary {
+    scenario: String,
+    controller: String,
+    clock: String,
+    simulated_s: f64,
+    wall_s: f64,
+    final_state: String,
+    error_id: u16,
+    figures: LoopFigures,
+}
+
+pub fn run(args: ServeArgs) -> Result<()> {
+    if args.hash_password {
+        let mut line = String::new();
+        std::io::stdin().lock().read_line(&mut line).map_err(|e| Error::Input(format!("standard input: {e}")))?;
+        let hash = delta_twin_serve::hash_password(line.trim_end_matches(['\r', '\n'])).map_err(Error::Runtime)?;
+        println!("{hash}");
+        return Ok(());
+    }
+    let path = args.scenario.clone().ok_or_else(|| Error::Input("serve needs a SCENARIO".into()))?;
+    if !(args.speed > 0.0) || !args.speed.is_finite() {
+        return Err(Error::Input(format!("--speed: must be finite and > 0, got {}", args.speed)));
+    }
+    if let Some(h) = args.heartbeat_timeout_s.filter(|h| !(*h > 0.0) || !h.is_finite()) {
+        return Err(Error::Input(format!("--heartbeat-timeout-s: must be finite and > 0, got {h}")));
+    }
+    let host: IpAddr = args.host.parse().map_err(|_| Error::Input(format!("--host: {:?} is not an IP address", args.host)))?;
+    if args.allow_unsecured && !host.is_loopback() {
+        return Err(Error::Input(format!("--allow-unsecured: the unsecured endpoint binds to loopback only, not {host}")));
+    }
+    let users = match &args.users {
+        Some(p) => Users::load(p).map_err(Error::Input)?,
+        None => Users::default(),
+    };
+    if users.is_empty() && !args.allow_unsecured {
+        eprintln!("warning: no --users file: nobody can log in, so nobody can command the machine");
+    }
+    if args.allow_unsecured {
+        eprintln!("warning: an unsecured endpoint is open on {host}:{} (anonymous clients may read, never write or call)", args.port);
+    }
+    let mut scenario = Scenario::load_with(&path, crate::cli::registry())?;
+    let model: &'static _ = Box::leak(Box::new(prepare(&mut scenario)?));
+    let controller = args
+        .controller
+        .clone()
+        .or_else(|| scenario.compare.first().cloned())
+        .ok_or_else(|| Error::Input("the scenario names no controller".into()))?;
+    let scenario: &'static Scenario = Box::leak(Box::new(scenario));
+    let settings =
+        MachineSettings { heartbeat_timeout_s: args.heartbeat_timeout_s, process_data_timeout_s: None, group: GroupSettings::default() };
+    let clock = if args.lockstep { Clock::Lockstep } else { Clock::Paced { speed: args.speed } };
+
+    // the loop's thread builds the machine, hands back the servers' end of the link, and steps
+    let (link_tx, link_rx) = std::sync::mpsc::channel();
+    let name = controller.clone();
+    let lockstep = args.lockstep;
+    let loop_thread = std::thread::Builder::new()
+        .name("machine".into())
+        .spawn(move || -> std::result::Result<(LoopFigures, f64, String, u16), String> {
+            let mut machine = Machine::new(model, scenario, &name, settings, false).map_err(|e| e.to_string())?;
+            let (link, end) = delta_twin_serve::link(machine.state(), lockstep);
+            let _ = link_tx.send(link);
+            let figures = delta_twin_serve::run_loop(&mut machine, clock, end)?;
+            let s = machine.state();
+            Ok((figures, s.t_s, s.group_state.name().to_string(), s.error_id))
+        })
+        .map_err(|e| Error::Runtime(format!("the machine's thread: {e}")))?;
+    let link = match link_rx.recv() {
+        Ok(l) => std::sync::Arc::new(l),
+        Err(_) => {
+            let reason = loop_thread.join().ok().and_then(|r| r.err()).unwrap_or_else(|| "the machine did not start".into());
+            return Err(Error::Runtime(reason));
+        }
+    };
+    let started = Instant::now();
+    let options =
+        OpcUaOptions { host: host.to_string(), port: args.port, pki_dir: args.pki.clone(), users, allow_unsecured: args.allow_unsecured };
+    let runtime =
+        tokio::runtime::Builder::new_multi_thread().worker_threads(2).enable_all().build().map_err(|e| Error::Runtime(e.to_string()))?;
+    let served = runtime.block_on(async {
+        let (server, handle) = delta_twin_serve::build_opcua(link.clone(), &options)?;
+        eprintln!(
+            "serving {} ({controller}) on opc.tcp://{host}:{}/ , {}",
+            path.display(),
+            args.port,
+            if args.lockstep { "lockstep: AxesGroup.Step(n) advances time".to_string() } else { format!("{}x real time", args.speed) }
+        );
+        let stop_after = args.for_s.map(Duration::from_secs_f64);
+        let watcher = {
+            let handle = handle.clone();
+            let link = link.clone();
+            tokio::spawn(async move {
+                loop {
+                    tokio::time::sleep(Duration::from_millis(50)).await;
+                    for e in link.events() {
+                        eprintln!("t = {:.3} s: GroupErrorStop, ErrorID {}: {}", e.t_s, e.error_id, e.text());
+                    }
+                    let over = stop_after.is_some_and(|d| started.elapsed() >= d);
+                    if over || crate::interrupt::token().is_cancelled() || link.stop.load(Ordering::Relaxed) {
+                        handle.cancel();
+                        break;
+                    }
+                }
+            })
+        };
+        let result = server.run().await.map_err(|e| format!("the OPC UA server: {e}"));
+        watcher.abort();
+        result
+    });
+    link.stop.store(true, Ordering::Relaxed);
+    let ended = loop_thread.join().map_err(|_| Error::Runtime("the machine's thread panicked".into()))?;
+    served.map_err(Error::Runtime)?;
+    let (figures, simulated_s, final_state, error_id) = ended.map_err(Error::Runtime)?;
+    let summary = Summary {
+        scenario: path.display().to_string(),
+        controller: args.controller.unwrap_or_default(),
+        clock: if args.lockstep { "lockstep".into() } else { format!("paced at {}x", args.speed) },
+        simulated_s,
+        wall_s: started.elapsed().as_secs_f64(),
+        final_state,
+        error_id,
+        figures,
+    };
+    if args.json {
+        crate::cli::print_json(&summary);
+    } else {
+        print_summary(&summary);
+    }
+    if crate::interrupt::token().is_cancelled() {
+        return Err(Error::Cancelled(format!("serve stopped after {simulated_s:.3} simulated s")));
+    }
+    Ok(())
+}
+
+fn print_summary(s: &Summary) {
+    println!(
+        "served {} for {:.3} s simulated in {:.3} s wall ({}); final state {}",
+        s.scenario, s.simulated_s, s.wall_s, s.clock, s.final_state
+    );
+    let f = &s.figures;
+    if f.periods > 0 {
+        println!(
+            "loop: {} periods, {} overruns (worst {:.2} periods), jitter p50/p99/max {:.0}/{:.0}/{:.0} µs, compute p50/p99/max {:.0}/{:.0}/{:.0} µs, achieved speed {:.3}x",
+            f.periods, f.overruns, f.worst_overrun_periods, f.jitter_p50_us, f.jitter_p99_us, f.jitter_max_us, f.compute_p50_us, f.compute_p99_us, f.compute_max_us, f.achieved_speed
+        );
+    }
+}
