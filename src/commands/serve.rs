@@ -53,6 +53,9 @@ pub struct ServeArgs {
     /// Read a password on standard input and print its Argon2id hash for a users file.
     #[arg(long)]
     pub hash_password: bool,
+    /// Trust a client's certificate (DER or PEM): file it in the PKI folder's trusted/, then exit.
+    #[arg(long, value_name = "CERT")]
+    pub trust: Option<PathBuf>,
     #[arg(long)]
     pub json: bool,
 }
@@ -75,6 +78,11 @@ pub fn run(args: ServeArgs) -> Result<()> {
         std::io::stdin().lock().read_line(&mut line).map_err(|e| Error::Input(format!("standard input: {e}")))?;
         let hash = delta_twin_serve::hash_password(line.trim_end_matches(['\r', '\n'])).map_err(Error::Runtime)?;
         println!("{hash}");
+        return Ok(());
+    }
+    if let Some(cert) = &args.trust {
+        let filed = delta_twin_serve::trust_certificate(&args.pki, cert).map_err(Error::Input)?;
+        println!("trusted {} as {}", cert.display(), filed.display());
         return Ok(());
     }
     let path = args.scenario.clone().ok_or_else(|| Error::Input("serve needs a SCENARIO".into()))?;

@@ -3,10 +3,12 @@
 //! OPC UA for a PLC (OPC 40010-1's model, PLCopen's group blocks as methods, secured),
 //! and cyclic UDP process data for a servo controller on the wire.
 
+pub mod certificates;
 pub mod machine_thread;
 pub mod opcua_server;
 pub mod users;
 
 pub use machine_thread::{link, run_loop, Answer, Clock, MachineLink, Request};
 pub use opcua_server::{build as build_opcua, OpcUaOptions, NAMESPACE};
+pub use certificates::trust_certificate;
 pub use users::{hash_password, Role, Users};

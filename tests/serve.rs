@@ -1,0 +1,190 @@
+//! `delta-twin serve` on the wire, against independent client stacks from PyPI: asyncua
+//! (pure Python) runs the cleaning pass as a PLC program and the security and fault
+//! checks; o6 (open62541) browses, reads and moves. Every server here runs in lockstep
+//! on a loopback port of its own and is killed when its test ends.
+
+mod common;
+
+use std::net::{TcpListener, TcpStream};
+use std::path::{Path, PathBuf};
+use std::process::{Child, Command, Stdio};
+use std::time::{Duration, Instant};
+
+use delta_twin_core::config::Scenario;
+
+const ASYNCUA: &str = "asyncua==2.1.0";
+const PROGRAM: &str = "scenarios/commissioning/cleaning_program.toml";
+
+fn bin() -> &'static str {
+    env!("CARGO_BIN_EXE_delta-twin")
+}
+
+fn python() -> PathBuf {
+    common::python_with("asyncua-venv", &[ASYNCUA], "import asyncua")
+}
+
+fn free_port() -> u16 {
+    TcpListener::bind("127.0.0.1:0").unwrap().local_addr().unwrap().port()
+}
+
+fn hash(password: &str) -> String {
+    let mut child = Command::new(bin()).args(["serve", "--hash-password"]).stdin(Stdio::piped()).stdout(Stdio::piped()).spawn().unwrap();
+    use std::io::Write;
+    child.stdin.take().unwrap().write_all(password.as_bytes()).unwrap();
+    let out = child.wait_with_output().unwrap();
+    assert!(out.status.success());
+    String::from_utf8(out.stdout).unwrap().trim().to_string()
+}
+
+/// A served machine; killed on drop.
+struct Server {
+    child: Child,
+    port: u16,
+    dir: tempfile::TempDir,
+}
+
+impl Drop for Server {
+    fn drop(&mut self) {
+        let _ = self.child.kill();
+        let _ = self.child.wait();
+    }
+}
+
+impl Server {
+    fn start(extra: &[&str]) -> Server {
+        let dir = tempfile::tempdir().unwrap();
+        let users = format!(
+            "[[users]]\nname = \"plc\"\nrole = \"operator\"\npassword_argon2 = \"{}\"\n\n[[users]]\nname = \"hmi\"\nrole = \"observer\"\npassword_argon2 = \"{}\"\n",
+            hash("plc-secret"),
+            hash("hmi-secret")
+        );
+        std::fs::write(dir.path().join("users.toml"), users).unwrap();
+        let port = free_port();
+        let child = Command::new(bin())
+            .args(["serve", &common::root().join(PROGRAM).to_string_lossy(), "--lockstep", "--users", "users.toml", "--pki", "pki"])
+            .args(["--port", &port.to_string(), "--for-s", "600"])
+            .args(extra)
+            .current_dir(dir.path())
+            .stdout(Stdio::piped())
+            .stderr(Stdio::piped())
+            .spawn()
+            .unwrap();
+        let started = Instant::now();
+        while TcpStream::connect(("127.0.0.1", port)).is_err() {
+            assert!(started.elapsed() < Duration::from_secs(60), "the server did not listen on {port}");
+            std::thread::sleep(Duration::from_millis(50));
+        }
+        Server { child, port, dir }
+    }
+
+    fn url(&self) -> String {
+        format!("opc.tcp://127.0.0.1:{}/", self.port)
+    }
+
+    fn path(&self, name: &str) -> PathBuf {
+        self.dir.path().join(name)
+    }
+
+    /// A client certificate made by asyncua, trusted with `serve --trust`.
+    fn trusted_certificate(&self, python: &Path, name: &str) -> (PathBuf, PathBuf) {
+        let (cert, key) = certificate(python, self.dir.path(), name);
+        let trust = Command::new(bin()).args(["serve", "--pki", "pki", "--trust"]).arg(&cert).current_dir(self.dir.path()).output().unwrap();
+        assert!(trust.status.success(), "{}", String::from_utf8_lossy(&trust.stderr));
+        (cert, key)
+    }
+}
+
+fn certificate(python: &Path, folder: &Path, name: &str) -> (PathBuf, PathBuf) {
+    let script = format!("import asyncio, sys; sys.path.insert(0, {:?}); from client_common import make_certificate; from pathlib import Path; asyncio.run(make_certificate(Path({:?}), {name:?}))", common::root().join("tests/serve").display().to_string(), folder.display().to_string());
+    let out = Command::new(python).args(["-c", &script]).output().unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    (folder.join(format!("{name}.der")), folder.join(format!("{name}.pem")))
+}
+
+fn run_python(python: &Path, script: &str, args: &[&str]) -> serde_json::Value {
+    let out = Command::new(python).arg(common::root().join("tests/serve").join(script)).args(args).current_dir(common::root().join("tests/serve")).output().unwrap();
+    assert!(out.status.success(), "{script}: {}\n{}", String::from_utf8_lossy(&out.stdout), String::from_utf8_lossy(&out.stderr));
+    let text = String::from_utf8(out.stdout).unwrap();
+    serde_json::from_str(text.lines().last().unwrap_or_default()).unwrap_or_else(|e| panic!("{script}: {e}: {text}"))
+}
+
+#[test]
+fn a_plc_runs_the_cleaning_pass_over_opc_ua_and_the_platform_moves_as_offline_to_the_bit() {
+    let python = python();
+    let server = Server::start(&[]);
+    let (cert, key) = server.trusted_certificate(&python, "plc");
+    let every = 50;
+    let out = run_python(
+        &python,
+        "plc_cleaning_pass.py",
+        &[&server.url(), &common::root().join(PROGRAM).to_string_lossy(), &cert.to_string_lossy(), &key.to_string_lossy(), "plc", "plc-secret", &every.to_string()],
+    );
+    assert_eq!(out["final_state"], "GroupStandby");
+    assert_eq!(out["jet_open"], false);
+    // the offline run of the same program, in process
+    let s = Scenario::load(&common::root().join(PROGRAM)).unwrap();
+    let (_, frames) = common::run_with_frames(s);
+    let offline = &frames[0];
+    let samples = out["samples"].as_array().unwrap();
+    assert_eq!(samples.len(), offline.len().div_ceil(every), "one reading every {every} samples");
+    for row in samples {
+        let k = row[0].as_u64().unwrap() as usize;
+        for i in 0..3 {
+            let served = row[i + 1].as_f64().unwrap();
+            let expected = offline[k].physics_position[i] * 1e3;
+            assert_eq!(served.to_bits(), expected.to_bits(), "sample {k} axis {i}: {served} mm served against {expected} mm offline");
+        }
+    }
+    // and it cleaned: down at the stand-off over the lamp
+    assert!(out["min_z"].as_f64().unwrap() < -140.0, "{}", out["min_z"]);
+}
+
+fn security_outcomes(server: &Server, python: &Path) -> serde_json::Value {
+    let (cert, key) = server.trusted_certificate(python, "plc");
+    let (bad_cert, bad_key) = certificate(python, server.dir.path(), "stranger");
+    let s = |p: &PathBuf| p.to_string_lossy().to_string();
+    run_python(python, "security.py", &[&server.url(), &s(&cert), &s(&key), &s(&bad_cert), &s(&bad_key)])
+}
+
+#[test]
+fn nobody_drives_the_machine_who_should_not() {
+    let python = python();
+    let server = Server::start(&[]);
+    let out = security_outcomes(&server, &python);
+    eprintln!("{out:#}");
+    // only secured endpoints unless asked
+    let endpoints: Vec<&str> = out["endpoints"].as_array().unwrap().iter().map(|e| e.as_str().unwrap()).collect();
+    assert!(!endpoints.is_empty());
+    assert!(endpoints.iter().all(|e| e.ends_with("/SignAndEncrypt")), "{endpoints:?}");
+    assert!(endpoints.contains(&"Basic256Sha256/SignAndEncrypt"), "{endpoints:?}");
+    assert_eq!(out["operator_reads"], "ok");
+    assert_ne!(out["wrong_password"], "ok");
+    assert_ne!(out["unknown_user"], "ok");
+    assert_eq!(out["untrusted_certificate"], "BadCertificateUntrusted");
+    assert!(server.path("pki/rejected").read_dir().unwrap().count() >= 1, "the stranger's certificate is kept for review");
+    assert_eq!(out["observer"]["read"], "ok");
+    assert_eq!(out["observer"]["call"], "BadUserAccessDenied");
+    assert_ne!(out["observer"]["write"], "ok");
+    assert_eq!(out["operator"]["call"], "ok");
+    assert_eq!(out["operator"]["write"], "ok");
+    assert_eq!(out["operator"]["jet_after_write"], true);
+    // no anonymous session on the secured endpoints
+    assert!(out["anonymous"].is_string(), "{}", out["anonymous"]);
+}
+
+#[test]
+fn an_unsecured_endpoint_is_there_only_when_asked_and_anonymous_reads_only() {
+    let python = python();
+    let server = Server::start(&["--allow-unsecured"]);
+    let out = security_outcomes(&server, &python);
+    eprintln!("{out:#}");
+    let endpoints: Vec<&str> = out["endpoints"].as_array().unwrap().iter().map(|e| e.as_str().unwrap()).collect();
+    assert!(endpoints.contains(&"None/None_"), "{endpoints:?}");
+    assert_eq!(out["anonymous"]["read"], "ok");
+    assert_ne!(out["anonymous"]["call"], "ok");
+    assert_ne!(out["anonymous"]["write"], "ok");
+    // and it may not leave loopback
+    let refused = Command::new(bin()).args(["serve", PROGRAM, "--allow-unsecured", "--host", "0.0.0.0"]).current_dir(common::root()).output().unwrap();
+    assert_eq!(refused.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&refused.stderr).contains("loopback only"), "{}", String::from_utf8_lossy(&refused.stderr));
+}
