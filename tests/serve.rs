@@ -52,6 +52,10 @@ impl Drop for Server {
 
 impl Server {
     fn start(extra: &[&str]) -> Server {
+        Server::start_clocked(true, extra)
+    }
+
+    fn start_clocked(lockstep: bool, extra: &[&str]) -> Server {
         let dir = tempfile::tempdir().unwrap();
         let users = format!(
             "[[users]]\nname = \"plc\"\nrole = \"operator\"\npassword_argon2 = \"{}\"\n\n[[users]]\nname = \"hmi\"\nrole = \"observer\"\npassword_argon2 = \"{}\"\n",
@@ -61,7 +65,8 @@ impl Server {
         std::fs::write(dir.path().join("users.toml"), users).unwrap();
         let port = free_port();
         let child = Command::new(bin())
-            .args(["serve", &common::root().join(PROGRAM).to_string_lossy(), "--lockstep", "--users", "users.toml", "--pki", "pki"])
+            .args(["serve", &common::root().join(PROGRAM).to_string_lossy(), "--users", "users.toml", "--pki", "pki"])
+            .args(if lockstep { &["--lockstep"][..] } else { &[] })
             .args(["--port", &port.to_string(), "--for-s", "600"])
             .args(extra)
             .current_dir(dir.path())
@@ -88,7 +93,8 @@ impl Server {
     /// A client certificate made by asyncua, trusted with `serve --trust`.
     fn trusted_certificate(&self, python: &Path, name: &str) -> (PathBuf, PathBuf) {
         let (cert, key) = certificate(python, self.dir.path(), name);
-        let trust = Command::new(bin()).args(["serve", "--pki", "pki", "--trust"]).arg(&cert).current_dir(self.dir.path()).output().unwrap();
+        let trust =
+            Command::new(bin()).args(["serve", "--pki", "pki", "--trust"]).arg(&cert).current_dir(self.dir.path()).output().unwrap();
         assert!(trust.status.success(), "{}", String::from_utf8_lossy(&trust.stderr));
         (cert, key)
     }
@@ -102,7 +108,12 @@ fn certificate(python: &Path, folder: &Path, name: &str) -> (PathBuf, PathBuf) {
 }
 
 fn run_python(python: &Path, script: &str, args: &[&str]) -> serde_json::Value {
-    let out = Command::new(python).arg(common::root().join("tests/serve").join(script)).args(args).current_dir(common::root().join("tests/serve")).output().unwrap();
+    let out = Command::new(python)
+        .arg(common::root().join("tests/serve").join(script))
+        .args(args)
+        .current_dir(common::root().join("tests/serve"))
+        .output()
+        .unwrap();
     assert!(out.status.success(), "{script}: {}\n{}", String::from_utf8_lossy(&out.stdout), String::from_utf8_lossy(&out.stderr));
     let text = String::from_utf8(out.stdout).unwrap();
     serde_json::from_str(text.lines().last().unwrap_or_default()).unwrap_or_else(|e| panic!("{script}: {e}: {text}"))
@@ -117,7 +128,15 @@ fn a_plc_runs_the_cleaning_pass_over_opc_ua_and_the_platform_moves_as_offline_to
     let out = run_python(
         &python,
         "plc_cleaning_pass.py",
-        &[&server.url(), &common::root().join(PROGRAM).to_string_lossy(), &cert.to_string_lossy(), &key.to_string_lossy(), "plc", "plc-secret", &every.to_string()],
+        &[
+            &server.url(),
+            &common::root().join(PROGRAM).to_string_lossy(),
+            &cert.to_string_lossy(),
+            &key.to_string_lossy(),
+            "plc",
+            "plc-secret",
+            &every.to_string(),
+        ],
     );
     assert_eq!(out["final_state"], "GroupStandby");
     assert_eq!(out["jet_open"], false);
@@ -184,7 +203,110 @@ fn an_unsecured_endpoint_is_there_only_when_asked_and_anonymous_reads_only() {
     assert_ne!(out["anonymous"]["call"], "ok");
     assert_ne!(out["anonymous"]["write"], "ok");
     // and it may not leave loopback
-    let refused = Command::new(bin()).args(["serve", PROGRAM, "--allow-unsecured", "--host", "0.0.0.0"]).current_dir(common::root()).output().unwrap();
+    let refused = Command::new(bin())
+        .args(["serve", PROGRAM, "--allow-unsecured", "--host", "0.0.0.0"])
+        .current_dir(common::root())
+        .output()
+        .unwrap();
     assert_eq!(refused.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&refused.stderr).contains("loopback only"), "{}", String::from_utf8_lossy(&refused.stderr));
+}
+
+fn faults(server: &Server, python: &Path, mode: &str) -> serde_json::Value {
+    let (cert, key) = server.trusted_certificate(python, "plc");
+    run_python(python, "faults.py", &[mode, &server.url(), &cert.to_string_lossy(), &key.to_string_lossy()])
+}
+
+/// The emergency stop is IEC 60204-1 Category 1: the reference brakes at the stop
+/// limits (5 m/s², 500 m/s³: 70 ms and 10.5 mm from 300 mm/s), then the drives go off
+/// and the holding brakes hold (docs/commissioning.md gives the bounds checked here).
+#[test]
+fn an_emergency_stop_during_a_move_stops_the_platform_within_its_documented_time_and_distance() {
+    let python = python();
+    let server = Server::start(&[]);
+    let out = faults(&server, &python, "estop");
+    eprintln!("{out:#}");
+    let v = out["speed_mm_s"].as_f64().unwrap();
+    assert!((v + 300.0).abs() < 1.0, "cruising at {v} mm/s");
+    let (t, d) = (out["stop_time_s"].as_f64().unwrap(), out["stop_distance_mm"].as_f64().unwrap());
+    assert!(t <= 0.15, "standstill {t} s after the stop");
+    assert!(d <= 15.0, "stopped {d} mm after the stop");
+    assert!(d >= 5.0, "{d} mm: a Category 1 stop brakes on the path, it does not freeze");
+    assert_eq!(out["state"], "GroupErrorStop");
+    assert_eq!(out["error_id"], 1);
+    assert_eq!(out["error_text"], "emergency stop");
+    assert_eq!(out["emergency_stop"], true);
+    assert_eq!(out["drives_on_after"], false);
+    assert!(out["drift_with_brakes_mm"].as_f64().unwrap() < 0.5, "{}", out["drift_with_brakes_mm"]);
+    assert_eq!(out["move_before_reset"]["status"], "BadInvalidState");
+    assert_eq!(out["state_after_reset"], "GroupDisabled");
+}
+
+#[test]
+fn commands_in_the_wrong_state_or_with_bad_values_are_refused_with_reasons() {
+    let python = python();
+    let server = Server::start(&[]);
+    let out = faults(&server, &python, "refusals");
+    eprintln!("{out:#}");
+    let is = |k: &str, status: &str, words: &str| {
+        assert_eq!(out[k]["status"], status, "{k}: {}", out[k]);
+        assert!(out[k]["reason"].as_str().unwrap_or_default().contains(words), "{k}: {}", out[k]);
+    };
+    is("move_disabled", "BadInvalidState", "not allowed in GroupDisabled");
+    is("home_disabled", "BadInvalidState", "MC_GroupHome is not allowed in GroupDisabled");
+    is("unreachable", "BadOutOfRange", "leaves the workspace");
+    assert_eq!(out["nan"]["status"], "BadInvalidArgument");
+    assert_eq!(out["zero_limit"]["status"], "BadInvalidArgument");
+    is("too_fast", "BadOutOfRange", "no-load");
+    assert_eq!(out["bad_buffer_mode"]["status"], "BadOutOfRange");
+    is("home_moving", "BadInvalidState", "not allowed in GroupMoving");
+    is("disable_moving", "BadInvalidState", "stop the group first");
+    is("move_stopping", "BadInvalidState", "not allowed in GroupStopping");
+    assert_eq!(out["state_after_stop"], "GroupStandby");
+}
+
+#[test]
+fn a_thousand_malformed_calls_and_writes_leave_the_server_serving() {
+    let python = python();
+    let mut server = Server::start(&[]);
+    let out = faults(&server, &python, "fuzz");
+    eprintln!("{out:#}");
+    let outcomes = out["outcomes"].as_object().unwrap();
+    assert_eq!(outcomes.values().map(|v| v.as_u64().unwrap()).sum::<u64>(), 1000);
+    assert!(outcomes.len() >= 4, "a spread of refusals: {outcomes:?}");
+    assert!(out["state_after"].is_string());
+    assert!(server.child.try_wait().unwrap().is_none(), "the server is still running");
+    // and it still takes a PLC's session
+    assert_eq!(faults(&server, &python, "refusals")["move_disabled"]["status"], "BadInvalidState");
+}
+
+/// On the wall clock: a commanding client killed mid-move stops sending heartbeats, and
+/// the machine stops (GroupErrorStop, ErrorID 2) within the timeout and a stop.
+#[test]
+fn a_client_killed_mid_move_trips_the_heartbeat_stop() {
+    use std::io::BufRead;
+    let python = python();
+    let server = Server::start_clocked(false, &["--heartbeat-timeout-s", "0.5"]);
+    let (cert, key) = server.trusted_certificate(&python, "plc");
+    let mut commander = Command::new(&python)
+        .arg(common::root().join("tests/serve/faults.py"))
+        .args(["commander", &server.url(), &cert.to_string_lossy(), &key.to_string_lossy()])
+        .current_dir(common::root().join("tests/serve"))
+        .stdout(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let mut line = String::new();
+    std::io::BufReader::new(commander.stdout.as_mut().unwrap()).read_line(&mut line).unwrap();
+    assert_eq!(line.trim(), "moving");
+    let before = run_python(&python, "faults.py", &["observe", &server.url(), &cert.to_string_lossy(), &key.to_string_lossy()]);
+    assert_eq!(before["GroupState"], "GroupMoving", "{before}");
+    commander.kill().unwrap();
+    commander.wait().unwrap();
+    std::thread::sleep(Duration::from_millis(1500));
+    let after = run_python(&python, "faults.py", &["observe", &server.url(), &cert.to_string_lossy(), &key.to_string_lossy()]);
+    eprintln!("{before}\n{after}");
+    assert_eq!(after["GroupState"], "GroupErrorStop", "{after}");
+    assert_eq!(after["ErrorID"], 2);
+    assert!(after["ErrorText"].as_str().unwrap().contains("heartbeat"), "{after}");
+    assert_eq!(after["drives_on"], false);
 }

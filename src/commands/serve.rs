@@ -158,11 +158,14 @@ pub fn run(args: ServeArgs) -> Result<()> {
             let handle = handle.clone();
             let link = link.clone();
             tokio::spawn(async move {
+                let mut logged = 0;
                 loop {
                     tokio::time::sleep(Duration::from_millis(50)).await;
-                    for e in link.events() {
+                    let events = link.events();
+                    for e in &events[logged..] {
                         eprintln!("t = {:.3} s: GroupErrorStop, ErrorID {}: {}", e.t_s, e.error_id, e.text());
                     }
+                    logged = events.len();
                     let over = stop_after.is_some_and(|d| started.elapsed() >= d);
                     if over || crate::interrupt::token().is_cancelled() || link.stop.load(Ordering::Relaxed) {
                         handle.cancel();

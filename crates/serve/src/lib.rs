@@ -8,7 +8,7 @@ pub mod machine_thread;
 pub mod opcua_server;
 pub mod users;
 
+pub use certificates::trust_certificate;
 pub use machine_thread::{link, run_loop, Answer, Clock, MachineLink, Request};
 pub use opcua_server::{build as build_opcua, OpcUaOptions, NAMESPACE};
-pub use certificates::trust_certificate;
 pub use users::{hash_password, Role, Users};

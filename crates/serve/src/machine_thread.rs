@@ -56,11 +56,20 @@ impl Event {
     }
 }
 
-/// The servers' end of the queues: any task may send; one request is in flight at a time.
+/// A request, and whether its sender waits for the answer.
+#[derive(Debug, Clone, Copy)]
+pub struct Envelope {
+    request: Request,
+    answer: bool,
+}
+
+/// The servers' end of the queues: any task may send; one asked request is in flight at
+/// a time (the lock is the servers', never the loop's), and told ones get no answer.
 pub struct MachineLink {
-    requests: Mutex<(rtrb::Producer<Request>, rtrb::Consumer<Answer>)>,
+    requests: Mutex<(rtrb::Producer<Envelope>, rtrb::Consumer<Answer>)>,
     state: Mutex<triple_buffer::Output<MachineState>>,
-    events: Mutex<rtrb::Consumer<Event>>,
+    /// The trips the loop logged, drained by whoever reads first; the last one's text kept.
+    events: Mutex<(rtrb::Consumer<Event>, Vec<Event>)>,
     pub stop: Arc<AtomicBool>,
     pub lockstep: bool,
 }
@@ -70,7 +79,7 @@ impl MachineLink {
     pub fn ask(&self, request: Request, timeout: Duration) -> Result<Answer, String> {
         let mut link = self.requests.lock().map_err(|_| "the machine's link is poisoned".to_string())?;
         let (tx, rx) = &mut *link;
-        tx.push(request).map_err(|_| "the machine's queue is full".to_string())?;
+        tx.push(Envelope { request, answer: true }).map_err(|_| "the machine's queue is full".to_string())?;
         let deadline = Instant::now() + timeout;
         loop {
             if let Ok(answer) = rx.pop() {
@@ -86,9 +95,7 @@ impl MachineLink {
     /// Sends without waiting (process data, heartbeats).
     pub fn tell(&self, request: Request) {
         if let Ok(mut link) = self.requests.lock() {
-            let _ = link.0.push(request);
-            // answers to told requests are not read by anyone: drop them
-            while link.1.pop().is_ok() {}
+            let _ = link.0.push(Envelope { request, answer: false });
         }
     }
 
@@ -98,10 +105,22 @@ impl MachineLink {
         *out.read()
     }
 
-    /// The events logged since the last call.
+    /// Every event logged so far, oldest first.
     pub fn events(&self) -> Vec<Event> {
-        let mut q = self.events.lock().unwrap_or_else(|e| e.into_inner());
-        std::iter::from_fn(|| q.pop().ok()).collect()
+        let mut guard = self.events.lock().unwrap_or_else(|e| e.into_inner());
+        let (q, seen) = &mut *guard;
+        while let Ok(e) = q.pop() {
+            seen.push(e);
+        }
+        seen.clone()
+    }
+
+    /// Why the group is in GroupErrorStop ("" when it is not).
+    pub fn error_text(&self) -> String {
+        if self.state().error_id == 0 {
+            return String::new();
+        }
+        self.events().last().map_or(String::new(), |e| e.text().to_string())
     }
 }
 
@@ -134,7 +153,7 @@ pub fn run_loop(machine: &mut Machine<'_>, clock: Clock, link_end: LoopEnd) -> R
     match clock {
         Clock::Lockstep => {
             while !stop.load(Ordering::Relaxed) {
-                let Ok(request) = requests.pop() else {
+                let Ok(Envelope { request, answer: wanted }) = requests.pop() else {
                     std::thread::sleep(Duration::from_micros(100));
                     continue;
                 };
@@ -149,14 +168,16 @@ pub fn run_loop(machine: &mut Machine<'_>, clock: Clock, link_end: LoopEnd) -> R
                     other => handle(machine, other),
                 };
                 publish(machine, &mut events, &mut last_error);
-                let _ = answers.push(answer);
+                if wanted {
+                    let _ = answers.push(answer);
+                }
             }
             Ok(LoopFigures::default())
         }
         Clock::Paced { speed } => {
             let mut pacer = Pacer::new(dt, speed);
             while !stop.load(Ordering::Relaxed) {
-                while let Ok(request) = requests.pop() {
+                while let Ok(Envelope { request, answer: wanted }) = requests.pop() {
                     let answer = match request {
                         Request::Step(_) => Answer::Refused(Refusal::new(
                             RefusalKind::InvalidState,
@@ -164,7 +185,9 @@ pub fn run_loop(machine: &mut Machine<'_>, clock: Clock, link_end: LoopEnd) -> R
                         )),
                         other => handle(machine, other),
                     };
-                    let _ = answers.push(answer);
+                    if wanted {
+                        let _ = answers.push(answer);
+                    }
                 }
                 step(machine)?;
                 if machine.state().sample.is_multiple_of(100) {
@@ -202,7 +225,7 @@ fn handle(machine: &mut Machine<'_>, request: Request) -> Answer {
 
 /// The loop's end of the queues.
 pub struct LoopEnd {
-    requests: rtrb::Consumer<Request>,
+    requests: rtrb::Consumer<Envelope>,
     answers: rtrb::Producer<Answer>,
     state: triple_buffer::Input<MachineState>,
     events: rtrb::Producer<Event>,
@@ -220,7 +243,7 @@ pub fn link(initial: MachineState, lockstep: bool) -> (MachineLink, LoopEnd) {
         MachineLink {
             requests: Mutex::new((req_tx, ans_rx)),
             state: Mutex::new(output),
-            events: Mutex::new(ev_rx),
+            events: Mutex::new((ev_rx, Vec::new())),
             stop: stop.clone(),
             lockstep,
         },

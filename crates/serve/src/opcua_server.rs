@@ -358,22 +358,10 @@ impl InformationModel<'_> {
             _ => StatusCode::BadTypeMismatch,
         });
         let refusal = self.last_refusal.clone();
-        self.variable(&group, "AxesGroup.ErrorText", "ErrorText", DataTypeId::String, Variant::from(""), |_| Variant::Empty);
         let link = self.link.clone();
-        let error_text = Arc::new(Mutex::new(String::new()));
-        {
-            let error_text = error_text.clone();
-            self.manager.inner().add_read_callback(self.id("AxesGroup.ErrorText"), move |_, _, _| {
-                let mut text = error_text.lock().unwrap_or_else(|e| e.into_inner());
-                for e in link.events() {
-                    *text = e.text().to_string();
-                }
-                if link.state().error_id == 0 {
-                    text.clear();
-                }
-                Ok(DataValue::new_now(Variant::from(text.clone())))
-            });
-        }
+        self.variable(&group, "AxesGroup.ErrorText", "ErrorText", DataTypeId::String, Variant::from(""), move |_| {
+            Variant::from(link.error_text())
+        });
         self.variable(&group, "AxesGroup.LastRefusal", "LastRefusal", DataTypeId::String, Variant::from(""), |_| Variant::Empty);
         {
             let refusal = refusal.clone();
@@ -532,7 +520,8 @@ fn ask(link: &MachineLink, command: GroupCommand) -> Result<u32, (StatusCode, St
                 RefusalKind::InvalidArgument => StatusCode::BadInvalidArgument,
                 RefusalKind::QueueFull => StatusCode::BadTooManyOperations,
             };
-            Err((code, format!("{}: {}", command.name(), r.reason)))
+            let reason = if r.reason.starts_with(command.name()) { r.reason } else { format!("{}: {}", command.name(), r.reason) };
+            Err((code, reason))
         }
         Ok(Answer::Stepped(_)) => Err((StatusCode::BadInternalError, "unexpected answer".into())),
         Err(e) => Err((StatusCode::BadTimeout, e)),

@@ -113,6 +113,10 @@ impl<'a> Machine<'a> {
     pub fn command(&mut self, command: &GroupCommand) -> std::result::Result<u32, Refusal> {
         let t = self.t();
         self.group.tick(t);
+        // the heartbeat's watch starts when the drives come on
+        if matches!(command, GroupCommand::Enable) && !self.group.drives_on() {
+            self.last_heartbeat_s = t;
+        }
         self.group.command(command, t)
     }
 
