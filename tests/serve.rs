@@ -310,3 +310,26 @@ fn a_client_killed_mid_move_trips_the_heartbeat_stop() {
     assert!(after["ErrorText"].as_str().unwrap().contains("heartbeat"), "{after}");
     assert_eq!(after["drives_on"], false);
 }
+
+/// A second, independent stack: open62541 through the o6 package.
+#[test]
+fn an_open62541_client_browses_the_model_reads_actual_position_and_moves() {
+    let python = python();
+    let o6 = common::python_with("o6-venv", &["o6==2.2.0"], "import o6");
+    let server = Server::start(&[]);
+    let (cert, key) = server.trusted_certificate(&python, "plc");
+    let server_cert = server.path("pki/own/cert.der");
+    let out = run_python(&o6, "o6_client.py", &[&server.url(), &cert.to_string_lossy(), &key.to_string_lossy(), &server_cert.to_string_lossy()]);
+    eprintln!("{out:#}");
+    let path: Vec<&str> = out["path"].as_array().unwrap().iter().map(|p| p.as_str().unwrap()).collect();
+    assert_eq!(path, ["DeviceSet", "MotionDeviceSystem", "MotionDevices", "Delta", "Axes", "Axis1", "ParameterSet", "ActualPosition"]);
+    for step in ["enable", "move", "step"] {
+        assert_eq!(out["results"][step], "GOOD", "{step}");
+    }
+    let before = out["actual_position_before_deg"].as_f64().unwrap();
+    let after = out["actual_position_after_deg"].as_f64().unwrap();
+    assert!((before - 4.06).abs() < 0.05 && (after - before).abs() > 1.0, "{before} -> {after} deg");
+    let p: Vec<f64> = out["platform_mm"].as_array().unwrap().iter().map(|v| v.as_f64().unwrap()).collect();
+    assert!((p[0] - 0.0).abs() < 0.5 && (p[1] - 30.0).abs() < 0.5 && (p[2] + 40.0).abs() < 0.5, "{p:?}");
+    assert_eq!(out["state"], "GroupStandby");
+}

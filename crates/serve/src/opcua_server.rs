@@ -9,6 +9,7 @@
 //! companion's type nodes are not loaded, so a client browses by name, not by type.
 
 use std::collections::BTreeSet;
+use std::str::FromStr;
 use std::path::PathBuf;
 use std::sync::{Arc, Mutex};
 use std::time::Duration;
@@ -105,11 +106,12 @@ impl AuthManager for TwinAuth {
                 token_type: UserTokenType::UserName,
                 issued_token_type: UAString::null(),
                 issuer_endpoint_url: UAString::null(),
-                // a password sent on the unsecured endpoint is still encrypted
+                // the password is encrypted with the endpoint's policy; on the unsecured
+                // endpoint, with Basic256Sha256 all the same
                 security_policy_uri: if endpoint.security_policy == SecurityPolicy::None.to_string() {
                     UAString::from(SecurityPolicy::Basic256Sha256.to_uri())
                 } else {
-                    UAString::null()
+                    UAString::from(SecurityPolicy::from_str(&endpoint.security_policy).map_or("", |p| p.to_uri()))
                 },
             });
         }
@@ -131,7 +133,7 @@ pub fn build(link: Arc<MachineLink>, options: &OpcUaOptions) -> Result<(opcua::s
         .trust_client_certs(false)
         .host(options.host.clone())
         .port(options.port)
-        .discovery_urls(vec!["/".to_owned()])
+        .discovery_urls(vec![format!("opc.tcp://{}:{}/", options.host, options.port)])
         .with_authenticator(Arc::new(TwinAuth { users: options.users.clone() }))
         .with_node_manager(simple_node_manager(
             NamespaceMetadata { namespace_uri: NAMESPACE.to_owned(), ..Default::default() },
