@@ -319,7 +319,8 @@ fn an_open62541_client_browses_the_model_reads_actual_position_and_moves() {
     let server = Server::start(&[]);
     let (cert, key) = server.trusted_certificate(&python, "plc");
     let server_cert = server.path("pki/own/cert.der");
-    let out = run_python(&o6, "o6_client.py", &[&server.url(), &cert.to_string_lossy(), &key.to_string_lossy(), &server_cert.to_string_lossy()]);
+    let out =
+        run_python(&o6, "o6_client.py", &[&server.url(), &cert.to_string_lossy(), &key.to_string_lossy(), &server_cert.to_string_lossy()]);
     eprintln!("{out:#}");
     let path: Vec<&str> = out["path"].as_array().unwrap().iter().map(|p| p.as_str().unwrap()).collect();
     assert_eq!(path, ["DeviceSet", "MotionDeviceSystem", "MotionDevices", "Delta", "Axes", "Axis1", "ParameterSet", "ActualPosition"]);
@@ -332,4 +333,182 @@ fn an_open62541_client_browses_the_model_reads_actual_position_and_moves() {
     let p: Vec<f64> = out["platform_mm"].as_array().unwrap().iter().map(|v| v.as_f64().unwrap()).collect();
     assert!((p[0] - 0.0).abs() < 0.5 && (p[1] - 30.0).abs() < 0.5 && (p[2] + 40.0).abs() < 0.5, "{p:?}");
     assert_eq!(out["state"], "GroupStandby");
+}
+
+/// A Python PID over the UDP process data reaches the paper step's target, and in
+/// lockstep sees what the same PID sees through the FMU.
+#[test]
+fn a_python_pid_over_udp_process_data_reaches_the_paper_step_and_matches_the_fmu() {
+    let dir = tempfile::tempdir().unwrap();
+    let udp = std::net::UdpSocket::bind("127.0.0.1:0").unwrap().local_addr().unwrap().port();
+    let port = free_port();
+    let scenario = common::root().join("scenarios/paper_step.toml");
+    let mut server = Command::new(bin())
+        .args(["serve", &scenario.to_string_lossy(), "--lockstep", "--pki", "pki", "--for-s", "600"])
+        .args(["--port", &port.to_string(), "--process-data-port", &udp.to_string()])
+        .current_dir(dir.path())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let started = Instant::now();
+    while TcpStream::connect(("127.0.0.1", port)).is_err() {
+        assert!(started.elapsed() < Duration::from_secs(60));
+        std::thread::sleep(Duration::from_millis(50));
+    }
+    let out = Command::new("python3")
+        .arg(common::root().join("clients/python/pid_step_udp.py"))
+        .args(["--port", &udp.to_string(), "--delta-twin", bin(), "--json"])
+        .output()
+        .unwrap();
+    let _ = server.kill();
+    let _ = server.wait();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let udp: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(udp["samples"], 3000);
+    assert_eq!(udp["drives_on"], true);
+    for i in 0..3 {
+        let (got, want) = (udp["final_theta_deg"][i].as_f64().unwrap(), udp["theta_ref_deg"][i].as_f64().unwrap());
+        // the motor encoder's resolution at the arm is 0.002 deg (2000 counts behind a 91:1 gear)
+        assert!((got - want).abs() < 0.005, "arm {i}: {got} deg against the target's {want}");
+    }
+    // the FMU of the same scenario under the same PID (FMPy)
+    let fmpy = common::python_with("fmpy-venv", &["fmpy==0.3.32"], "import fmpy, sys; sys.exit(fmpy.__version__ != '0.3.32')");
+    let fmu = dir.path().join("delta_twin.fmu");
+    let export = Command::new(bin())
+        .args(["export", "fmu", "--json", "--scenario"])
+        .arg(&scenario)
+        .arg("--out")
+        .arg(&fmu)
+        .arg("--library")
+        .arg(common::fmu_library())
+        .output()
+        .unwrap();
+    assert!(export.status.success(), "{}", String::from_utf8_lossy(&export.stderr));
+    let out = Command::new(fmpy)
+        .arg(common::root().join("scenarios/fmu/pid_step.py"))
+        .arg(&fmu)
+        .args(["--delta-twin", bin(), "--json", "--trace"])
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let fmu: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let (a, b) = (udp["trace_theta_rad"].as_array().unwrap(), fmu["trace_theta_rad"].as_array().unwrap());
+    assert_eq!(a.len(), b.len());
+    let mut worst = 0.0f64;
+    for (x, y) in a.iter().zip(b) {
+        for i in 0..3 {
+            worst = worst.max((x[i].as_f64().unwrap() - y[i].as_f64().unwrap()).abs());
+        }
+    }
+    // the FMU reports degrees: the radians back differ from the twin's by an ulp at most
+    eprintln!("UDP against FMU: worst encoder difference {worst:e} rad over {} samples", a.len());
+    assert!(worst < 1e-12, "the UDP and FMU runs differ by {worst} rad");
+}
+
+/// A served machine with process data on a free UDP port; killed on drop.
+struct ProcessDataServer {
+    child: Child,
+    udp: u16,
+    _dir: tempfile::TempDir,
+}
+
+impl Drop for ProcessDataServer {
+    fn drop(&mut self) {
+        let _ = self.child.kill();
+        let _ = self.child.wait();
+    }
+}
+
+fn process_data_server(lockstep: bool) -> ProcessDataServer {
+    let dir = tempfile::tempdir().unwrap();
+    let udp = std::net::UdpSocket::bind("127.0.0.1:0").unwrap().local_addr().unwrap().port();
+    let port = free_port();
+    let child = Command::new(bin())
+        .args(["serve", &common::root().join("scenarios/paper_step.toml").to_string_lossy(), "--pki", "pki", "--for-s", "600"])
+        .args(if lockstep { &["--lockstep"][..] } else { &[] })
+        .args(["--port", &port.to_string(), "--process-data-port", &udp.to_string()])
+        .current_dir(dir.path())
+        .stderr(Stdio::null())
+        .spawn()
+        .unwrap();
+    let started = Instant::now();
+    while TcpStream::connect(("127.0.0.1", port)).is_err() {
+        assert!(started.elapsed() < Duration::from_secs(60));
+        std::thread::sleep(Duration::from_millis(50));
+    }
+    ProcessDataServer { child, udp, _dir: dir }
+}
+
+#[test]
+fn a_c_pid_over_udp_process_data_reaches_the_paper_step() {
+    let dir = tempfile::tempdir().unwrap();
+    let exe = dir.path().join("pid_step");
+    let cc = Command::new("cc")
+        .args(["-O2", "-Wall", "-Wextra", "-Werror", "-o"])
+        .arg(&exe)
+        .arg(common::root().join("clients/c/pid_step.c"))
+        .arg("-lm")
+        .output()
+        .unwrap();
+    assert!(cc.status.success(), "{}", String::from_utf8_lossy(&cc.stderr));
+    let ik = Command::new(bin()).args(["kin", "ik", "200", "150", "-100", "--frame", "work", "--json"]).output().unwrap();
+    let theta: serde_json::Value = serde_json::from_slice(&ik.stdout).unwrap();
+    let server = process_data_server(true);
+    let args: Vec<String> = (0..3).map(|i| theta["theta_deg"][i].as_f64().unwrap().to_string()).collect();
+    let out = Command::new(&exe).arg(server.udp.to_string()).args(&args).output().unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let r: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(r["drives_on"], true);
+    assert_eq!(r["t_s"], 3.0);
+    for i in 0..3 {
+        let (got, want) = (r["final_theta_deg"][i].as_f64().unwrap(), r["theta_ref_deg"][i].as_f64().unwrap());
+        assert!((got - want).abs() < 0.005, "arm {i}: {got} against {want} deg");
+    }
+}
+
+fn datagram(control: u16, sequence: u32, v: [f64; 3]) -> Vec<u8> {
+    let mut b = Vec::new();
+    b.extend(0x4950_5444u32.to_le_bytes());
+    b.extend(1u16.to_le_bytes());
+    b.extend(control.to_le_bytes());
+    b.extend(sequence.to_le_bytes());
+    v.iter().for_each(|x| b.extend(x.to_le_bytes()));
+    b
+}
+
+/// On the wall clock: the controller on the wire goes silent, and the machine stops
+/// (GroupErrorStop, ErrorID 3, drives off) once the timeout passes; a bad datagram is
+/// refused and applies nothing.
+#[test]
+fn silent_process_data_stops_the_machine_and_a_bad_datagram_is_refused() {
+    let server = process_data_server(false);
+    let socket = std::net::UdpSocket::bind("127.0.0.1:0").unwrap();
+    socket.set_read_timeout(Some(Duration::from_secs(5))).unwrap();
+    let to = ("127.0.0.1", server.udp);
+    let mut answer = [0u8; 256];
+    let mut exchange = |d: &[u8]| {
+        socket.send_to(d, to).unwrap();
+        let n = socket.recv(&mut answer).unwrap();
+        assert_eq!(n, 128);
+        let status = u16::from_le_bytes([answer[6], answer[7]]);
+        let error = u16::from_le_bytes([answer[12], answer[13]]);
+        (status, error, answer[14])
+    };
+    // enable, hold zero volts (the twin's own brakes are off now) for 0.2 s at ~1 kHz
+    let (status, _, _) = exchange(&datagram(1, 1, [0.0; 3]));
+    assert_eq!(status & 0b1000, 0, "on the wall clock, not lockstep");
+    for k in 2..200 {
+        exchange(&datagram(1, k, [0.0; 3]));
+        std::thread::sleep(Duration::from_millis(1));
+    }
+    let (status, error, state) = exchange(&datagram(1, 200, [0.0; 3]));
+    assert_eq!((status & 1, error, state), (1, 0, 1), "drives on, no error, GroupStandby");
+    let (status, _, _) = exchange(&datagram(1, 201, [f64::NAN, 0.0, 0.0]));
+    assert_eq!(status & 0b100, 0b100, "a NaN voltage is refused");
+    // silence past the 50 ms timeout
+    std::thread::sleep(Duration::from_millis(300));
+    let (status, error, state) = exchange(&datagram(0, 202, [0.0; 3]));
+    assert_eq!(error, 3, "ErrorID 3: process data timeout");
+    assert_eq!(state, 5, "GroupErrorStop");
+    assert_eq!(status & 0b11, 0b10, "drives off, error stop");
 }

@@ -22,15 +22,15 @@ set before doStep(t) is held until t + h, computed from the angles read at t.
 import argparse
 import json
 import math
-import subprocess
+import sys
+from pathlib import Path
 
 from fmpy import extract, read_model_description
 from fmpy.fmi2 import FMU2Slave
 
-
-def joint_targets(delta_twin, target_mm):
-    out = subprocess.run([delta_twin, "kin", "ik", *map(str, target_mm), "--frame", "work", "--json"], check=True, capture_output=True, text=True).stdout
-    return [math.radians(t) for t in json.loads(out)["theta_deg"]]
+# the PID, shared with the UDP process data's example (clients/python/pid_step_udp.py)
+sys.path.insert(0, str(Path(__file__).resolve().parents[2] / "clients" / "python"))
+from pid import ShoulderPid, joint_targets  # noqa: E402
 
 
 def main():
@@ -46,6 +46,7 @@ def main():
     ap.add_argument("--supply-v", type=float, default=24.0, help="where the integrator stops")
     ap.add_argument("--arm-encoders", action="store_true", help="close the loop on the arm-side encoders (after the gear's play)")
     ap.add_argument("--json", action="store_true")
+    ap.add_argument("--trace", action="store_true", help="with --json: the encoder angles after every step")
     args = ap.parse_args()
 
     theta_ref = joint_targets(args.delta_twin, args.target_mm)
@@ -63,24 +64,15 @@ def main():
     volt_vr = [vr[f"voltage{i}_V"] for i in (1, 2, 3)]
     pos_vr = [vr[n] for n in ("x_mm", "y_mm", "z_mm", "x_fk_mm", "y_fk_mm", "z_fk_mm")]
     h, n = args.step_s, round(args.duration_s / args.step_s)
-    integral, previous, rate = [0.0] * 3, None, [0.0] * 3
-    alpha = h / (0.002 + h)  # 2 ms filter on the derivative of the measurement
-    trace = []
+    pid = ShoulderPid(theta_ref, h, args.kp, args.ki, args.kd, args.supply_v)
+    trace, thetas = [], []
     for k in range(n):
         theta = [math.radians(d) for d in fmu.getReal(theta_vr)]
-        if previous is not None:
-            rate = [r + alpha * ((a - b) / h - r) for r, a, b in zip(rate, theta, previous)]
-        previous = theta
-        u = []
-        for i in range(3):
-            e = theta_ref[i] - theta[i]
-            v = args.kp * e + args.ki * integral[i] - args.kd * rate[i]
-            if abs(v) < args.supply_v:
-                integral[i] += e * h
-            u.append(v)
+        u = pid.update(theta)
         fmu.setReal(volt_vr, u)
         fmu.doStep(currentCommunicationPoint=k * h, communicationStepSize=h)
         trace.append(((k + 1) * h, fmu.getReal(pos_vr)))
+        thetas.append([math.radians(d) for d in fmu.getReal(theta_vr)])
     fmu.terminate()
     fmu.freeInstance()
 
@@ -97,6 +89,8 @@ def main():
         "max_fk_error_last_0_5_s_mm": max(error_mm(p[3:]) for p in last),
         "time_to_1mm_s": next((t for t, p in trace if all(error_mm(q[:3]) <= 1.0 for s, q in trace if s >= t)), None),
     }
+    if args.trace:
+        result["trace_theta_rad"] = thetas
     if args.json:
         print(json.dumps(result, indent=2))
     else:

@@ -47,6 +47,16 @@ pub struct ServeArgs {
     /// AxesGroup.Heartbeat for this long (simulated seconds).
     #[arg(long)]
     pub heartbeat_timeout_s: Option<f64>,
+    /// Cyclic UDP process data on this port: a controller on the wire sends the motor
+    /// voltages in place of the scenario's controller (the layout: docs/commissioning.md).
+    #[arg(long)]
+    pub process_data_port: Option<u16>,
+    /// The address the process data binds to (loopback unless told otherwise).
+    #[arg(long, default_value = "127.0.0.1")]
+    pub process_data_host: String,
+    /// No process data for this long (simulated seconds) stops the machine (ErrorID 3).
+    #[arg(long, default_value_t = 0.05)]
+    pub process_data_timeout_s: f64,
     /// Serve for this many wall-clock seconds, then stop (default: until Ctrl-C).
     #[arg(long)]
     pub for_s: Option<f64>,
@@ -96,6 +106,26 @@ pub fn run(args: ServeArgs) -> Result<()> {
     if args.allow_unsecured && !host.is_loopback() {
         return Err(Error::Input(format!("--allow-unsecured: the unsecured endpoint binds to loopback only, not {host}")));
     }
+    if !(args.process_data_timeout_s > 0.0) || !args.process_data_timeout_s.is_finite() {
+        return Err(Error::Input(format!("--process-data-timeout-s: must be finite and > 0, got {}", args.process_data_timeout_s)));
+    }
+    let process_data = match args.process_data_port {
+        Some(port) => {
+            let pd_host: IpAddr = args
+                .process_data_host
+                .parse()
+                .map_err(|_| Error::Input(format!("--process-data-host: {:?} is not an IP address", args.process_data_host)))?;
+            let socket = std::net::UdpSocket::bind((pd_host, port))
+                .map_err(|e| Error::Input(format!("--process-data-port: {pd_host}:{port}: {e}")))?;
+            if pd_host.is_loopback() {
+                eprintln!("UDP process data on {pd_host}:{port} (loopback only; --process-data-host to reach it from another machine)");
+            } else {
+                eprintln!("warning: UDP process data on {pd_host}:{port}, reachable from the network and unauthenticated: anyone who can send to it drives the motors");
+            }
+            Some(socket)
+        }
+        None => None,
+    };
     let users = match &args.users {
         Some(p) => Users::load(p).map_err(Error::Input)?,
         None => Users::default(),
@@ -114,8 +144,12 @@ pub fn run(args: ServeArgs) -> Result<()> {
         .or_else(|| scenario.compare.first().cloned())
         .ok_or_else(|| Error::Input("the scenario names no controller".into()))?;
     let scenario: &'static Scenario = Box::leak(Box::new(scenario));
-    let settings =
-        MachineSettings { heartbeat_timeout_s: args.heartbeat_timeout_s, process_data_timeout_s: None, group: GroupSettings::default() };
+    let external = process_data.is_some();
+    let settings = MachineSettings {
+        heartbeat_timeout_s: args.heartbeat_timeout_s,
+        process_data_timeout_s: external.then_some(args.process_data_timeout_s),
+        group: GroupSettings::default(),
+    };
     let clock = if args.lockstep { Clock::Lockstep } else { Clock::Paced { speed: args.speed } };
 
     // the loop's thread builds the machine, hands back the servers' end of the link, and steps
@@ -125,7 +159,7 @@ pub fn run(args: ServeArgs) -> Result<()> {
     let loop_thread = std::thread::Builder::new()
         .name("machine".into())
         .spawn(move || -> std::result::Result<(LoopFigures, f64, String, u16), String> {
-            let mut machine = Machine::new(model, scenario, &name, settings, false).map_err(|e| e.to_string())?;
+            let mut machine = Machine::new(model, scenario, &name, settings, external).map_err(|e| e.to_string())?;
             let (link, end) = delta_twin_serve::link(machine.state(), lockstep);
             let _ = link_tx.send(link);
             let figures = delta_twin_serve::run_loop(&mut machine, clock, end)?;
@@ -141,6 +175,11 @@ pub fn run(args: ServeArgs) -> Result<()> {
         }
     };
     let started = Instant::now();
+    let udp_thread = process_data.map(|socket| {
+        let link = link.clone();
+        std::thread::Builder::new().name("process-data".into()).spawn(move || delta_twin_serve::process_data::serve(link, socket))
+    });
+    let udp_thread = udp_thread.transpose().map_err(|e| Error::Runtime(format!("the process data's thread: {e}")))?;
     let options =
         OpcUaOptions { host: host.to_string(), port: args.port, pki_dir: args.pki.clone(), users, allow_unsecured: args.allow_unsecured };
     let runtime =
@@ -179,6 +218,11 @@ pub fn run(args: ServeArgs) -> Result<()> {
         result
     });
     link.stop.store(true, Ordering::Relaxed);
+    if let Some(t) = udp_thread {
+        t.join()
+            .map_err(|_| Error::Runtime("the process data's thread panicked".into()))?
+            .map_err(|e| Error::Runtime(format!("the process data: {e}")))?;
+    }
     let ended = loop_thread.join().map_err(|_| Error::Runtime("the machine's thread panicked".into()))?;
     served.map_err(Error::Runtime)?;
     let (figures, simulated_s, final_state, error_id) = ended.map_err(Error::Runtime)?;

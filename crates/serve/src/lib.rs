@@ -6,6 +6,7 @@
 pub mod certificates;
 pub mod machine_thread;
 pub mod opcua_server;
+pub mod process_data;
 pub mod users;
 
 pub use certificates::trust_certificate;

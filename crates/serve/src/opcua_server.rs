@@ -9,8 +9,8 @@
 //! companion's type nodes are not loaded, so a client browses by name, not by type.
 
 use std::collections::BTreeSet;
-use std::str::FromStr;
 use std::path::PathBuf;
+use std::str::FromStr;
 use std::sync::{Arc, Mutex};
 use std::time::Duration;
 

@@ -67,10 +67,11 @@ pub struct Machine<'a> {
     settings: MachineSettings,
     dt: f64,
     k: u64,
-    /// With a controller on the wire: its last voltages and when they came.
+    /// With a controller on the wire: its last voltages, when they came, their sequence number.
     wire: Option<([f64; 3], f64, u32)>,
     external: bool,
     last_heartbeat_s: f64,
+    last_process_data_s: f64,
     frame: Frame,
     figures: LoopFigures,
     /// The drives' encoder angles one sample back, for the speed a drive reports.
@@ -94,6 +95,7 @@ impl<'a> Machine<'a> {
             wire: None,
             external,
             last_heartbeat_s: 0.0,
+            last_process_data_s: 0.0,
             frame: Frame::default(),
             figures: LoopFigures::default(),
             previous_encoder_rad: [f64::NAN; 3],
@@ -113,9 +115,10 @@ impl<'a> Machine<'a> {
     pub fn command(&mut self, command: &GroupCommand) -> std::result::Result<u32, Refusal> {
         let t = self.t();
         self.group.tick(t);
-        // the heartbeat's watch starts when the drives come on
+        // the watchdogs start when the drives come on
         if matches!(command, GroupCommand::Enable) && !self.group.drives_on() {
             self.last_heartbeat_s = t;
+            self.last_process_data_s = t;
         }
         self.group.command(command, t)
     }
@@ -127,6 +130,7 @@ impl<'a> Machine<'a> {
     /// Voltages from the controller on the wire, held until the next.
     pub fn set_voltages(&mut self, voltage_v: [f64; 3], sequence: u32) {
         self.wire = Some((voltage_v, self.t(), sequence));
+        self.last_process_data_s = self.t();
     }
 
     /// Trips the group (a fault seen outside the loop: the server's watchdogs).
@@ -154,8 +158,7 @@ impl<'a> Machine<'a> {
                 self.group.trip(ErrorId::HeartbeatLost, format!("no heartbeat from the commanding client for {limit} s"), t);
             }
             if self.external {
-                let since = self.wire.map_or(t, |(_, at, _)| t - at);
-                if let Some(limit) = self.settings.process_data_timeout_s.filter(|l| since > *l) {
+                if let Some(limit) = self.settings.process_data_timeout_s.filter(|l| t - self.last_process_data_s > *l) {
                     self.group.trip(ErrorId::ProcessDataTimeout, format!("no process data for {limit} s"), t);
                 }
             }
