@@ -57,6 +57,10 @@ pub struct ServeArgs {
     /// No process data for this long (simulated seconds) stops the machine (ErrorID 3).
     #[arg(long, default_value_t = 0.05)]
     pub process_data_timeout_s: f64,
+    /// The loop thread's SCHED_FIFO priority on the wall clock, with its memory locked and
+    /// a core of its own (0: normal scheduling). Each is tried; the summary says what was had.
+    #[arg(long, default_value_t = 80)]
+    pub rt_priority: i32,
     /// Serve for this many wall-clock seconds, then stop (default: until Ctrl-C).
     #[arg(long)]
     pub for_s: Option<f64>,
@@ -80,6 +84,7 @@ struct Summary {
     final_state: String,
     error_id: u16,
     figures: LoopFigures,
+    realtime: delta_twin_serve::realtime_thread::RealtimeSetup,
 }
 
 pub fn run(args: ServeArgs) -> Result<()> {
@@ -156,34 +161,53 @@ pub fn run(args: ServeArgs) -> Result<()> {
     let (link_tx, link_rx) = std::sync::mpsc::channel();
     let name = controller.clone();
     let lockstep = args.lockstep;
+    let rt_priority = args.rt_priority;
     let loop_thread = std::thread::Builder::new()
         .name("machine".into())
         .spawn(move || -> std::result::Result<(LoopFigures, f64, String, u16), String> {
             let mut machine = Machine::new(model, scenario, &name, settings, external).map_err(|e| e.to_string())?;
             let (link, end) = delta_twin_serve::link(machine.state(), lockstep);
-            let _ = link_tx.send(link);
+            let setup = if lockstep { Default::default() } else { delta_twin_serve::realtime_thread::make_realtime(rt_priority) };
+            let _ = link_tx.send((link, setup));
             let figures = delta_twin_serve::run_loop(&mut machine, clock, end)?;
             let s = machine.state();
             Ok((figures, s.t_s, s.group_state.name().to_string(), s.error_id))
         })
         .map_err(|e| Error::Runtime(format!("the machine's thread: {e}")))?;
-    let link = match link_rx.recv() {
-        Ok(l) => std::sync::Arc::new(l),
+    let (link, realtime) = match link_rx.recv() {
+        Ok((l, setup)) => (std::sync::Arc::new(l), setup),
         Err(_) => {
             let reason = loop_thread.join().ok().and_then(|r| r.err()).unwrap_or_else(|| "the machine did not start".into());
             return Err(Error::Runtime(reason));
         }
     };
     let started = Instant::now();
+    let realtime_core = realtime.core;
+    if let Some(core) = realtime_core {
+        delta_twin_serve::realtime_thread::keep_off(core);
+    }
     let udp_thread = process_data.map(|socket| {
         let link = link.clone();
-        std::thread::Builder::new().name("process-data".into()).spawn(move || delta_twin_serve::process_data::serve(link, socket))
+        std::thread::Builder::new().name("process-data".into()).spawn(move || {
+            if let Some(core) = realtime_core {
+                delta_twin_serve::realtime_thread::keep_off(core);
+            }
+            delta_twin_serve::process_data::serve(link, socket)
+        })
     });
     let udp_thread = udp_thread.transpose().map_err(|e| Error::Runtime(format!("the process data's thread: {e}")))?;
     let options =
         OpcUaOptions { host: host.to_string(), port: args.port, pki_dir: args.pki.clone(), users, allow_unsecured: args.allow_unsecured };
-    let runtime =
-        tokio::runtime::Builder::new_multi_thread().worker_threads(2).enable_all().build().map_err(|e| Error::Runtime(e.to_string()))?;
+    let runtime = tokio::runtime::Builder::new_multi_thread()
+        .worker_threads(2)
+        .on_thread_start(move || {
+            if let Some(core) = realtime_core {
+                delta_twin_serve::realtime_thread::keep_off(core);
+            }
+        })
+        .enable_all()
+        .build()
+        .map_err(|e| Error::Runtime(e.to_string()))?;
     let served = runtime.block_on(async {
         let (server, handle) = delta_twin_serve::build_opcua(link.clone(), &options)?;
         eprintln!(
@@ -235,6 +259,7 @@ pub fn run(args: ServeArgs) -> Result<()> {
         final_state,
         error_id,
         figures,
+        realtime,
     };
     if args.json {
         crate::cli::print_json(&summary);

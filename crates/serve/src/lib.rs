@@ -7,6 +7,7 @@ pub mod certificates;
 pub mod machine_thread;
 pub mod opcua_server;
 pub mod process_data;
+pub mod realtime_thread;
 pub mod users;
 
 pub use certificates::trust_certificate;

@@ -143,6 +143,11 @@ pub fn build(link: Arc<MachineLink>, options: &OpcUaOptions) -> Result<(opcua::s
         builder =
             builder.add_user_token(name.clone(), ServerUserToken::user_pass(name.clone(), String::from("(checked by the users file)")));
     }
+    // subscriptions at a PLC's or an HMI's own rate, down to 10 ms (ten control
+    // samples; the library's default floor is 100 ms)
+    builder = builder.subscription_poll_interval_ms(5);
+    builder.limits_mut().subscriptions.min_sampling_interval_ms = 10.0;
+    builder.limits_mut().subscriptions.min_publishing_interval_ms = 10.0;
     builder = builder
         .add_endpoint(
             "basic256sha256",
