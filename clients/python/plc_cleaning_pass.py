@@ -88,6 +88,7 @@ async def main(args):
             await move((0.0, 0.0, 0.0), FAST)
             await done()
             passes += 1
+            print(json.dumps({"passes": passes, "notifications": watch.count}), flush=True)
         beat.cancel()
         await call("MC_GroupDisable")
         print(json.dumps({"passes": passes, "notifications": watch.count, "state": await node("AxesGroup.GroupState").read_value()}))

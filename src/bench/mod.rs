@@ -5,6 +5,7 @@
 
 mod fmu;
 mod memory;
+mod serve;
 mod speed;
 mod studies;
 
@@ -56,6 +57,18 @@ pub enum BenchCommand {
         #[arg(long)]
         json: bool,
     },
+    /// The real-time loop of `serve` on the wall clock: overruns, jitter, compute time and
+    /// memory, alone and with a PLC client subscribed at 10 ms (docs/commissioning.md).
+    Serve {
+        /// Wall-clock seconds of each setting.
+        #[arg(long, default_value_t = 600.0)]
+        seconds: f64,
+        /// A Python with asyncua, for the client.
+        #[arg(long, default_value = "python3")]
+        python: PathBuf,
+        #[arg(long)]
+        json: bool,
+    },
     /// The FMU layer's cost: the plant session stepped directly, and through the FMU
     /// library's C API loaded with dlopen, as a master loads it.
     Fmu {
@@ -77,6 +90,7 @@ pub fn run(mode: Option<BenchCommand>, speed: SpeedArgs) -> Result<()> {
         Some(BenchCommand::Sweep { samples, large_samples, json }) => run_sweep(samples, large_samples, json),
         Some(BenchCommand::Tune { budget, json }) => run_tune(budget, json),
         Some(BenchCommand::Fmu { repeats, library, json }) => run_fmu(repeats, library, json),
+        Some(BenchCommand::Serve { seconds, python, json }) => serve::run(seconds, python, json),
     }
 }
 
