@@ -17,6 +17,7 @@ enum At {
     Table(&'static str),
     Trajectory(&'static str),
     Disturbance,
+    ProgramStep,
 }
 
 const PROBE: &str = "zz_not_a_key";
@@ -39,6 +40,12 @@ fn keys_at(at: &At) -> Vec<String> {
             format!("{}\n[trajectory]\nkind = \"{kind}\"\n{PROBE} = 0\n{}", &base[..start], &base[end..])
         }
         At::Disturbance => format!("{base}\n[[disturbances]]\nkind = \"joint_torque\"\nshape = \"step\"\n{PROBE} = 0\n"),
+        At::ProgramStep => {
+            let start = base.find("\n[trajectory]\n").unwrap();
+            let end = base[start + 1..].find("\n[").map_or(base.len(), |e| start + 1 + e);
+            let step = format!("[[trajectory.steps]]\nat_s = 0.0\nblock = \"enable\"\n{PROBE} = 0\n");
+            format!("{}\n[trajectory]\nkind = \"program\"\n{step}{}", &base[..start], &base[end..])
+        }
     };
     let e = Scenario::parse(&text, &root().join("scenarios/probe.toml")).expect_err("the probe key is refused").to_string();
     assert!(e.contains(&format!("unknown field `{PROBE}`")), "{e}");
@@ -72,6 +79,8 @@ const TABLES: &[At] = &[
     At::Trajectory("min_jerk"),
     At::Trajectory("waypoints"),
     At::Trajectory("cleaning_pass"),
+    At::Trajectory("program"),
+    At::ProgramStep,
     At::Disturbance,
 ];
 
@@ -94,6 +103,7 @@ fn the_guide_documents_every_key_the_loader_accepts() {
             At::Table(t) => t.to_string(),
             At::Trajectory(k) => format!("trajectory (kind {k})"),
             At::Disturbance => "disturbances".into(),
+            At::ProgramStep => "trajectory.steps".into(),
         };
         for key in keys_at(at) {
             count += 1;

@@ -40,6 +40,8 @@ fn hash(password: &str) -> String {
 struct Server {
     child: Child,
     port: u16,
+    /// The UDP process data's port, when served.
+    udp: Option<u16>,
     dir: tempfile::TempDir,
 }
 
@@ -51,11 +53,17 @@ impl Drop for Server {
 }
 
 impl Server {
+    /// The cleaning program's machine in lockstep.
     fn start(extra: &[&str]) -> Server {
-        Server::start_clocked(true, extra)
+        Server::launch(PROGRAM, true, false, extra)
     }
 
     fn start_clocked(lockstep: bool, extra: &[&str]) -> Server {
+        Server::launch(PROGRAM, lockstep, false, extra)
+    }
+
+    /// `scenario` served with two users (plc: operator, hmi: observer), on free ports.
+    fn launch(scenario: &str, lockstep: bool, process_data: bool, extra: &[&str]) -> Server {
         let dir = tempfile::tempdir().unwrap();
         let users = format!(
             "[[users]]\nname = \"plc\"\nrole = \"operator\"\npassword_argon2 = \"{}\"\n\n[[users]]\nname = \"hmi\"\nrole = \"observer\"\npassword_argon2 = \"{}\"\n",
@@ -64,22 +72,27 @@ impl Server {
         );
         std::fs::write(dir.path().join("users.toml"), users).unwrap();
         let port = free_port();
-        let child = Command::new(bin())
-            .args(["serve", &common::root().join(PROGRAM).to_string_lossy(), "--users", "users.toml", "--pki", "pki"])
+        let udp = process_data.then(|| std::net::UdpSocket::bind("127.0.0.1:0").unwrap().local_addr().unwrap().port());
+        let mut command = Command::new(bin());
+        command
+            .args(["serve", &common::root().join(scenario).to_string_lossy(), "--users", "users.toml", "--pki", "pki"])
             .args(if lockstep { &["--lockstep"][..] } else { &[] })
             .args(["--port", &port.to_string(), "--for-s", "600"])
             .args(extra)
             .current_dir(dir.path())
-            .stdout(Stdio::piped())
-            .stderr(Stdio::piped())
-            .spawn()
-            .unwrap();
+            .stdout(Stdio::null())
+            .stderr(std::fs::File::create(dir.path().join("serve.log")).unwrap());
+        if let Some(udp) = udp {
+            command.args(["--process-data-port", &udp.to_string()]);
+        }
+        let child = command.spawn().unwrap();
         let started = Instant::now();
         while TcpStream::connect(("127.0.0.1", port)).is_err() {
-            assert!(started.elapsed() < Duration::from_secs(60), "the server did not listen on {port}");
+            let log = || std::fs::read_to_string(dir.path().join("serve.log")).unwrap_or_default();
+            assert!(started.elapsed() < Duration::from_secs(60), "the server did not listen on {port}: {}", log());
             std::thread::sleep(Duration::from_millis(50));
         }
-        Server { child, port, dir }
+        Server { child, port, udp, dir }
     }
 
     fn url(&self) -> String {
@@ -339,29 +352,15 @@ fn an_open62541_client_browses_the_model_reads_actual_position_and_moves() {
 /// lockstep sees what the same PID sees through the FMU.
 #[test]
 fn a_python_pid_over_udp_process_data_reaches_the_paper_step_and_matches_the_fmu() {
-    let dir = tempfile::tempdir().unwrap();
-    let udp = std::net::UdpSocket::bind("127.0.0.1:0").unwrap().local_addr().unwrap().port();
-    let port = free_port();
+    let server = Server::launch("scenarios/paper_step.toml", true, true, &[]);
+    let udp = server.udp.unwrap();
     let scenario = common::root().join("scenarios/paper_step.toml");
-    let mut server = Command::new(bin())
-        .args(["serve", &scenario.to_string_lossy(), "--lockstep", "--pki", "pki", "--for-s", "600"])
-        .args(["--port", &port.to_string(), "--process-data-port", &udp.to_string()])
-        .current_dir(dir.path())
-        .stderr(Stdio::piped())
-        .spawn()
-        .unwrap();
-    let started = Instant::now();
-    while TcpStream::connect(("127.0.0.1", port)).is_err() {
-        assert!(started.elapsed() < Duration::from_secs(60));
-        std::thread::sleep(Duration::from_millis(50));
-    }
     let out = Command::new("python3")
         .arg(common::root().join("clients/python/pid_step_udp.py"))
         .args(["--port", &udp.to_string(), "--delta-twin", bin(), "--json"])
         .output()
         .unwrap();
-    let _ = server.kill();
-    let _ = server.wait();
+    drop(server);
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
     let udp: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
     assert_eq!(udp["samples"], 3000);
@@ -373,6 +372,7 @@ fn a_python_pid_over_udp_process_data_reaches_the_paper_step_and_matches_the_fmu
     }
     // the FMU of the same scenario under the same PID (FMPy)
     let fmpy = common::python_with("fmpy-venv", &["fmpy==0.3.32"], "import fmpy, sys; sys.exit(fmpy.__version__ != '0.3.32')");
+    let dir = tempfile::tempdir().unwrap();
     let fmu = dir.path().join("delta_twin.fmu");
     let export = Command::new(bin())
         .args(["export", "fmu", "--json", "--scenario"])
@@ -405,40 +405,6 @@ fn a_python_pid_over_udp_process_data_reaches_the_paper_step_and_matches_the_fmu
     assert!(worst < 1e-12, "the UDP and FMU runs differ by {worst} rad");
 }
 
-/// A served machine with process data on a free UDP port; killed on drop.
-struct ProcessDataServer {
-    child: Child,
-    udp: u16,
-    _dir: tempfile::TempDir,
-}
-
-impl Drop for ProcessDataServer {
-    fn drop(&mut self) {
-        let _ = self.child.kill();
-        let _ = self.child.wait();
-    }
-}
-
-fn process_data_server(lockstep: bool) -> ProcessDataServer {
-    let dir = tempfile::tempdir().unwrap();
-    let udp = std::net::UdpSocket::bind("127.0.0.1:0").unwrap().local_addr().unwrap().port();
-    let port = free_port();
-    let child = Command::new(bin())
-        .args(["serve", &common::root().join("scenarios/paper_step.toml").to_string_lossy(), "--pki", "pki", "--for-s", "600"])
-        .args(if lockstep { &["--lockstep"][..] } else { &[] })
-        .args(["--port", &port.to_string(), "--process-data-port", &udp.to_string()])
-        .current_dir(dir.path())
-        .stderr(Stdio::null())
-        .spawn()
-        .unwrap();
-    let started = Instant::now();
-    while TcpStream::connect(("127.0.0.1", port)).is_err() {
-        assert!(started.elapsed() < Duration::from_secs(60));
-        std::thread::sleep(Duration::from_millis(50));
-    }
-    ProcessDataServer { child, udp, _dir: dir }
-}
-
 #[test]
 fn a_c_pid_over_udp_process_data_reaches_the_paper_step() {
     let dir = tempfile::tempdir().unwrap();
@@ -453,9 +419,9 @@ fn a_c_pid_over_udp_process_data_reaches_the_paper_step() {
     assert!(cc.status.success(), "{}", String::from_utf8_lossy(&cc.stderr));
     let ik = Command::new(bin()).args(["kin", "ik", "200", "150", "-100", "--frame", "work", "--json"]).output().unwrap();
     let theta: serde_json::Value = serde_json::from_slice(&ik.stdout).unwrap();
-    let server = process_data_server(true);
+    let server = Server::launch("scenarios/paper_step.toml", true, true, &[]);
     let args: Vec<String> = (0..3).map(|i| theta["theta_deg"][i].as_f64().unwrap().to_string()).collect();
-    let out = Command::new(&exe).arg(server.udp.to_string()).args(&args).output().unwrap();
+    let out = Command::new(&exe).arg(server.udp.unwrap().to_string()).args(&args).output().unwrap();
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
     let r: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
     assert_eq!(r["drives_on"], true);
@@ -481,10 +447,10 @@ fn datagram(control: u16, sequence: u32, v: [f64; 3]) -> Vec<u8> {
 /// refused and applies nothing.
 #[test]
 fn silent_process_data_stops_the_machine_and_a_bad_datagram_is_refused() {
-    let server = process_data_server(false);
+    let server = Server::launch("scenarios/paper_step.toml", false, true, &[]);
     let socket = std::net::UdpSocket::bind("127.0.0.1:0").unwrap();
     socket.set_read_timeout(Some(Duration::from_secs(5))).unwrap();
-    let to = ("127.0.0.1", server.udp);
+    let to = ("127.0.0.1", server.udp.unwrap());
     let mut answer = [0u8; 256];
     let mut exchange = |d: &[u8]| {
         socket.send_to(d, to).unwrap();

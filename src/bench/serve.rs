@@ -63,7 +63,8 @@ fn measure(dir: &Path, seconds: f64, python: Option<&Path>, setting: &'static st
         .stderr(std::fs::File::create(dir.join("serve.log")).map_err(|e| Error::Runtime(e.to_string()))?)
         .spawn()
         .map_err(|e| Error::Runtime(format!("{}: {e}", exe.display())))?;
-    wait_listening(port).map_err(|e| Error::Runtime(format!("{e}: {}", std::fs::read_to_string(dir.join("serve.log")).unwrap_or_default().trim())))?;
+    wait_listening(port)
+        .map_err(|e| Error::Runtime(format!("{e}: {}", std::fs::read_to_string(dir.join("serve.log")).unwrap_or_default().trim())))?;
     let pid = server.id();
     let client: Option<Child> = match python {
         Some(py) => Some(
@@ -102,17 +103,33 @@ fn measure(dir: &Path, seconds: f64, python: Option<&Path>, setting: &'static st
             notifications = v["notifications"].as_u64();
         }
     }
-    Ok(ServeRun { setting, seconds, client_passes: passes, client_notifications: notifications, summary, rss_start_mb: start.unwrap_or(end), rss_end_mb: end, rss_max_mb: max })
+    Ok(ServeRun {
+        setting,
+        seconds,
+        client_passes: passes,
+        client_notifications: notifications,
+        summary,
+        rss_start_mb: start.unwrap_or(end),
+        rss_end_mb: end,
+        rss_max_mb: max,
+    })
 }
 
 pub fn run(seconds: f64, python: PathBuf, json: bool) -> Result<()> {
     let dir = tempfile::tempdir().map_err(|e| Error::Runtime(e.to_string()))?;
     let hash = delta_twin_serve::hash_password("bench-secret").map_err(Error::Runtime)?;
-    std::fs::write(dir.path().join("users.toml"), format!("[[users]]\nname = \"plc\"\nrole = \"operator\"\npassword_argon2 = \"{hash}\"\n"))
-        .map_err(|e| Error::Runtime(e.to_string()))?;
+    std::fs::write(
+        dir.path().join("users.toml"),
+        format!("[[users]]\nname = \"plc\"\nrole = \"operator\"\npassword_argon2 = \"{hash}\"\n"),
+    )
+    .map_err(|e| Error::Runtime(e.to_string()))?;
     // the client's certificate, made by asyncua, trusted explicitly
     let make = "import asyncio; from pathlib import Path; from asyncua.crypto.cert_gen import setup_self_signed_certificate; from cryptography.x509.oid import ExtendedKeyUsageOID; asyncio.run(setup_self_signed_certificate(Path('plc.pem'), Path('plc.der'), 'urn:delta-twin:plc-example', 'localhost', [ExtendedKeyUsageOID.CLIENT_AUTH], {'commonName': 'bench-plc'}))";
-    let made = Command::new(&python).args(["-c", make]).current_dir(dir.path()).status().map_err(|e| Error::Input(format!("--python {}: {e}", python.display())))?;
+    let made = Command::new(&python)
+        .args(["-c", make])
+        .current_dir(dir.path())
+        .status()
+        .map_err(|e| Error::Input(format!("--python {}: {e}", python.display())))?;
     if !made.success() {
         return Err(Error::Input(format!("--python {}: needs asyncua (pip install asyncua)", python.display())));
     }
@@ -124,7 +141,10 @@ pub fn run(seconds: f64, python: PathBuf, json: bool) -> Result<()> {
         crate::cli::print_json(&runs);
     } else {
         println!("bench serve: {seconds} s each, paced at 1x, 1 ms control period");
-        println!("{:<36}{:>10}{:>10}{:>10}{:>10}{:>12}{:>12}{:>11}{:>10}", "setting", "overruns", "worst", "jit p50", "jit p99", "jit max", "compute p99", "RSS start", "growth");
+        println!(
+            "{:<36}{:>10}{:>10}{:>10}{:>10}{:>12}{:>12}{:>11}{:>10}",
+            "setting", "overruns", "worst", "jit p50", "jit p99", "jit max", "compute p99", "RSS start", "growth"
+        );
         for r in &runs {
             let f = &r.summary["figures"];
             println!(

@@ -24,6 +24,13 @@ pub struct RunArgs {
     /// Write the time series as CSV.
     #[arg(long, value_name = "FILE")]
     pub csv: Option<PathBuf>,
+    #[command(flatten)]
+    pub recording: RerunArgs,
+}
+
+/// Where a Rerun recording goes: `run`'s and `serve`'s flags.
+#[derive(Debug, Default, clap::Args)]
+pub struct RerunArgs {
     /// Save a Rerun recording (.rrd).
     #[arg(long, value_name = "FILE.rrd", conflicts_with_all = ["spawn", "connect"])]
     pub rerun: Option<PathBuf>,
@@ -35,20 +42,26 @@ pub struct RunArgs {
     pub connect: Option<String>,
 }
 
-impl RunArgs {
-    /// What `cargo run --release` runs: the paper step, recorded to `target`.
-    pub fn main_job(target: RerunTarget) -> Self {
-        let RerunTarget::Save(path) = target else { unreachable!("the main job saves its recording") };
-        RunArgs { scenario: None, json: false, csv: None, rerun: Some(path), spawn: false, connect: None }
-    }
-
-    fn rerun_target(&self) -> Option<RerunTarget> {
+impl RerunArgs {
+    pub fn target(&self) -> Option<RerunTarget> {
         match (&self.rerun, self.spawn, &self.connect) {
             (Some(p), _, _) => Some(RerunTarget::Save(p.clone())),
             (None, true, _) => Some(RerunTarget::Spawn),
             (None, false, Some(url)) => Some(RerunTarget::Connect(Some(url.clone()).filter(|u| !u.is_empty()))),
             (None, false, None) => None,
         }
+    }
+}
+
+impl RunArgs {
+    /// What `cargo run --release` runs: the paper step, recorded to `target`.
+    pub fn main_job(target: RerunTarget) -> Self {
+        let RerunTarget::Save(path) = target else { unreachable!("the main job saves its recording") };
+        RunArgs { scenario: None, json: false, csv: None, recording: RerunArgs { rerun: Some(path), ..RerunArgs::default() } }
+    }
+
+    fn rerun_target(&self) -> Option<RerunTarget> {
+        self.recording.target()
     }
 }
 

@@ -72,6 +72,9 @@ pub struct ServeArgs {
     pub trust: Option<PathBuf>,
     #[arg(long)]
     pub json: bool,
+    /// The live view: the mechanism and the signals, sampled off the loop at 50 Hz.
+    #[command(flatten)]
+    pub recording: super::run::RerunArgs,
 }
 
 #[derive(Debug, Serialize)]
@@ -171,7 +174,7 @@ pub fn run(args: ServeArgs) -> Result<()> {
             let _ = link_tx.send((link, setup));
             let figures = delta_twin_serve::run_loop(&mut machine, clock, end)?;
             let s = machine.state();
-            Ok((figures, s.t_s, s.group_state.name().to_string(), s.error_id))
+            Ok((figures, s.t_s, s.group.state.name().to_string(), s.group.error_id))
         })
         .map_err(|e| Error::Runtime(format!("the machine's thread: {e}")))?;
     let (link, realtime) = match link_rx.recv() {
@@ -183,6 +186,10 @@ pub fn run(args: ServeArgs) -> Result<()> {
     };
     let started = Instant::now();
     let realtime_core = realtime.core;
+    let live = match args.recording.target() {
+        Some(target) => Some(live_view(link.clone(), model, scenario, target)?),
+        None => None,
+    };
     if let Some(core) = realtime_core {
         delta_twin_serve::realtime_thread::keep_off(core);
     }
@@ -224,11 +231,15 @@ pub fn run(args: ServeArgs) -> Result<()> {
                 let mut logged = 0;
                 loop {
                     tokio::time::sleep(Duration::from_millis(50)).await;
-                    let events = link.events();
-                    for e in &events[logged..] {
-                        eprintln!("t = {:.3} s: GroupErrorStop, ErrorID {}: {}", e.t_s, e.error_id, e.text());
+                    let (events, next) = link.events_since(logged);
+                    for e in &events {
+                        if e.is_trip() {
+                            eprintln!("t = {:.3} s: GroupErrorStop, ErrorID {}: {}", e.t_s, e.error_id, e.text());
+                        } else {
+                            eprintln!("t = {:.3} s: {}", e.t_s, e.text());
+                        }
                     }
-                    logged = events.len();
+                    logged = next;
                     let over = stop_after.is_some_and(|d| started.elapsed() >= d);
                     if over || crate::interrupt::token().is_cancelled() || link.stop.load(Ordering::Relaxed) {
                         handle.cancel();
@@ -246,6 +257,9 @@ pub fn run(args: ServeArgs) -> Result<()> {
         t.join()
             .map_err(|_| Error::Runtime("the process data's thread panicked".into()))?
             .map_err(|e| Error::Runtime(format!("the process data: {e}")))?;
+    }
+    if let Some(view) = live {
+        view.join().map_err(|_| Error::Runtime("the live view's thread panicked".into()))??;
     }
     let ended = loop_thread.join().map_err(|_| Error::Runtime("the machine's thread panicked".into()))?;
     served.map_err(Error::Runtime)?;
@@ -277,6 +291,15 @@ fn print_summary(s: &Summary) {
         "served {} for {:.3} s simulated in {:.3} s wall ({}); final state {}",
         s.scenario, s.simulated_s, s.wall_s, s.clock, s.final_state
     );
+    let r = &s.realtime;
+    if !s.clock.starts_with("lockstep") {
+        println!(
+            "loop thread: {}, memory {}, {}",
+            r.fifo_priority.map_or("normal scheduling (SCHED_FIFO refused)".into(), |p| format!("SCHED_FIFO {p}")),
+            if r.memory_locked { "locked" } else { "not locked" },
+            r.core.map_or("a shared core".into(), |c| format!("core {c} alone"))
+        );
+    }
     let f = &s.figures;
     if f.periods > 0 {
         println!(
@@ -284,4 +307,36 @@ fn print_summary(s: &Summary) {
             f.periods, f.overruns, f.worst_overrun_periods, f.jitter_p50_us, f.jitter_p99_us, f.jitter_max_us, f.compute_p50_us, f.compute_p99_us, f.compute_max_us, f.achieved_speed
         );
     }
+}
+
+/// The live view: a thread off the loop samples the published state at 50 Hz and feeds
+/// it to the Rerun observer `run` uses, so the viewer shows the same mechanism and plots.
+fn live_view(
+    link: std::sync::Arc<delta_twin_serve::MachineLink>,
+    model: &'static delta_twin_core::DeltaModel,
+    scenario: &'static Scenario,
+    target: crate::recording::RerunTarget,
+) -> Result<std::thread::JoinHandle<Result<()>>> {
+    let rec = crate::recording::open(&target, &format!("serve {}", scenario.display_name()), &["machine"])?;
+    if let Some(lamp) = &scenario.lamp {
+        crate::recording::log_lamp(&rec, model, lamp)?;
+    }
+    std::thread::Builder::new()
+        .name("live-view".into())
+        .spawn(move || {
+            let mut observer = crate::recording::RerunObserver::new(&rec, "machine", 50.0, 50.0, 50.0);
+            let mut last = u64::MAX;
+            while !link.stop.load(Ordering::Relaxed) {
+                let state = link.state();
+                if state.sample != last && state.sample > 0 {
+                    last = state.sample;
+                    observer.observe_served(model, &state);
+                }
+                std::thread::sleep(Duration::from_millis(20));
+            }
+            observer.flush();
+            drop(observer);
+            crate::recording::finish(rec, &target)
+        })
+        .map_err(|e| Error::Runtime(format!("the live view's thread: {e}")))
 }

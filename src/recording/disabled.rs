@@ -45,6 +45,10 @@ impl RerunObserver {
         match *self {}
     }
 
+    pub fn observe_served(&mut self, _: &DeltaModel, _: &delta_twin_core::sim::MachineState) {
+        match *self {}
+    }
+
     pub fn error(&self) -> Option<&str> {
         match *self {}
     }

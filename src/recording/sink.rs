@@ -361,11 +361,11 @@ impl RerunObserver {
         }
     }
 
-    fn log_3d(&mut self, model: &DeltaModel, plant: &dyn DeltaPlant, f: &Frame) {
+    fn log_3d(&mut self, model: &DeltaModel, pose: &dyn Fn(usize) -> nalgebra::Isometry3<f64>, f: &Frame) {
         let c = self.prefix.clone();
         // the root (the base) never moves: its pose is static, logged once
         for (id, link) in model.mechanism.links.iter().enumerate().filter(|(id, _)| *id != model.mechanism.root) {
-            let r = self.rec.log(format!("world/{c}/links/{}", link.name), &transform(&plant.link_pose(id)));
+            let r = self.rec.log(format!("world/{c}/links/{}", link.name), &transform(&pose(id)));
             self.note(r);
         }
         let home = model.kinematics.home;
@@ -383,8 +383,14 @@ impl RerunObserver {
     }
 }
 
-impl Observer for RerunObserver {
-    fn observe(&mut self, model: &DeltaModel, plant: &dyn DeltaPlant, frame: &Frame) {
+impl RerunObserver {
+    /// A sample from a machine served elsewhere: its frame and its links' poses.
+    pub fn observe_served(&mut self, model: &DeltaModel, state: &delta_twin_core::sim::MachineState) {
+        let links = state.links;
+        self.observe_posed(model, &|id| links.poses.get(id).copied().unwrap_or_else(nalgebra::Isometry3::identity), &state.frame);
+    }
+
+    fn observe_posed(&mut self, model: &DeltaModel, pose: &dyn Fn(usize) -> nalgebra::Isometry3<f64>, frame: &Frame) {
         if !self.started {
             self.log_static(model, frame);
         }
@@ -393,12 +399,18 @@ impl Observer for RerunObserver {
         }
         if self.count.is_multiple_of(self.every_3d) {
             self.rec.set_duration_secs(TIMELINE, frame.t);
-            self.log_3d(model, plant, frame);
+            self.log_3d(model, pose, frame);
         }
         self.count += 1;
         if self.buffer.times.len() >= FLUSH_EVERY {
             self.flush();
         }
+    }
+}
+
+impl Observer for RerunObserver {
+    fn observe(&mut self, model: &DeltaModel, plant: &dyn DeltaPlant, frame: &Frame) {
+        self.observe_posed(model, &|id| plant.link_pose(id), frame);
     }
 }
 

@@ -34,27 +34,53 @@ pub enum Answer {
     Stepped(u64),
 }
 
-/// A message the loop logs: a trip, with its time.
+/// What the loop logs, with the simulated time: a trip (its ErrorID), a command taken
+/// or refused. Fixed size, so the loop logs without allocating.
 #[derive(Debug, Clone, Copy)]
 pub struct Event {
     pub t_s: f64,
+    /// The trip's ErrorID; 0 for a command.
     pub error_id: u16,
-    text: [u8; 200],
+    text: [u8; 240],
     len: usize,
 }
 
 impl Event {
-    fn new(t_s: f64, error_id: u16, text: &str) -> Event {
-        let mut buf = [0u8; 200];
-        let n = text.len().min(buf.len());
-        buf[..n].copy_from_slice(&text.as_bytes()[..n]);
-        Event { t_s, error_id, text: buf, len: n }
+    fn new(t_s: f64, error_id: u16, parts: &[&str]) -> Event {
+        let mut e = Event { t_s, error_id, text: [0; 240], len: 0 };
+        for part in parts {
+            for c in part.chars() {
+                let mut b = [0u8; 4];
+                let bytes = c.encode_utf8(&mut b).as_bytes();
+                if e.len + bytes.len() > e.text.len() {
+                    return e;
+                }
+                e.text[e.len..e.len + bytes.len()].copy_from_slice(bytes);
+                e.len += bytes.len();
+            }
+        }
+        e
     }
 
     pub fn text(&self) -> &str {
         std::str::from_utf8(&self.text[..self.len]).unwrap_or("")
     }
+
+    pub fn is_trip(&self) -> bool {
+        self.error_id != 0
+    }
 }
+
+/// The events drained from the loop: the last few hundred, numbered, and the last trip.
+struct EventLog {
+    queue: rtrb::Consumer<Event>,
+    recent: std::collections::VecDeque<Event>,
+    /// How many events were ever drained (the next one's number).
+    total: u64,
+    last_trip: Option<Event>,
+}
+
+const RECENT_EVENTS: usize = 512;
 
 /// A request, and whether its sender waits for the answer.
 #[derive(Debug, Clone, Copy)]
@@ -68,8 +94,7 @@ pub struct Envelope {
 pub struct MachineLink {
     requests: Mutex<(rtrb::Producer<Envelope>, rtrb::Consumer<Answer>)>,
     state: Mutex<triple_buffer::Output<MachineState>>,
-    /// The trips the loop logged, drained by whoever reads first; the last one's text kept.
-    events: Mutex<(rtrb::Consumer<Event>, Vec<Event>)>,
+    events: Mutex<EventLog>,
     pub stop: Arc<AtomicBool>,
     pub lockstep: bool,
 }
@@ -105,22 +130,36 @@ impl MachineLink {
         *out.read()
     }
 
-    /// Every event logged so far, oldest first.
-    pub fn events(&self) -> Vec<Event> {
-        let mut guard = self.events.lock().unwrap_or_else(|e| e.into_inner());
-        let (q, seen) = &mut *guard;
-        while let Ok(e) = q.pop() {
-            seen.push(e);
+    fn drain(log: &mut EventLog) {
+        while let Ok(e) = log.queue.pop() {
+            if e.is_trip() {
+                log.last_trip = Some(e);
+            }
+            if log.recent.len() == RECENT_EVENTS {
+                log.recent.pop_front();
+            }
+            log.recent.push_back(e);
+            log.total += 1;
         }
-        seen.clone()
+    }
+
+    /// The events numbered `from` on (those still kept), and the next number.
+    pub fn events_since(&self, from: u64) -> (Vec<Event>, u64) {
+        let mut log = self.events.lock().unwrap_or_else(|e| e.into_inner());
+        Self::drain(&mut log);
+        let first = log.total - log.recent.len() as u64;
+        let skip = from.saturating_sub(first) as usize;
+        (log.recent.iter().skip(skip).copied().collect(), log.total)
     }
 
     /// Why the group is in GroupErrorStop ("" when it is not).
     pub fn error_text(&self) -> String {
-        if self.state().error_id == 0 {
+        if self.state().group.error_id == 0 {
             return String::new();
         }
-        self.events().last().map_or(String::new(), |e| e.text().to_string())
+        let mut log = self.events.lock().unwrap_or_else(|e| e.into_inner());
+        Self::drain(&mut log);
+        log.last_trip.map_or(String::new(), |e| e.text().to_string())
     }
 }
 
@@ -140,10 +179,10 @@ pub fn run_loop(machine: &mut Machine<'_>, clock: Clock, link_end: LoopEnd) -> R
     let mut last_error = 0u16;
     let mut publish = |m: &Machine<'_>, events: &mut rtrb::Producer<Event>, last_error: &mut u16| {
         let s = m.state();
-        if s.error_id != *last_error {
-            *last_error = s.error_id;
-            if s.error_id != 0 {
-                let _ = events.push(Event::new(s.t_s, s.error_id, m.error_text()));
+        if s.group.error_id != *last_error {
+            *last_error = s.group.error_id;
+            if s.group.error_id != 0 {
+                let _ = events.push(Event::new(s.t_s, s.group.error_id, &[m.error_text()]));
             }
         }
         state.write(s);
@@ -165,7 +204,7 @@ pub fn run_loop(machine: &mut Machine<'_>, clock: Clock, link_end: LoopEnd) -> R
                         publish(machine, &mut events, &mut last_error);
                         Answer::Stepped(machine.state().sample)
                     }
-                    other => handle(machine, other),
+                    other => handle(machine, other, &mut events),
                 };
                 publish(machine, &mut events, &mut last_error);
                 if wanted {
@@ -183,7 +222,7 @@ pub fn run_loop(machine: &mut Machine<'_>, clock: Clock, link_end: LoopEnd) -> R
                             RefusalKind::InvalidState,
                             "Step is for lockstep mode; this machine runs on the wall clock",
                         )),
-                        other => handle(machine, other),
+                        other => handle(machine, other, &mut events),
                     };
                     if wanted {
                         let _ = answers.push(answer);
@@ -201,12 +240,21 @@ pub fn run_loop(machine: &mut Machine<'_>, clock: Clock, link_end: LoopEnd) -> R
     }
 }
 
-fn handle(machine: &mut Machine<'_>, request: Request) -> Answer {
+fn handle(machine: &mut Machine<'_>, request: Request, events: &mut rtrb::Producer<Event>) -> Answer {
     match request {
-        Request::Command(c) => match machine.command(&c) {
-            Ok(id) => Answer::Accepted(id),
-            Err(r) => Answer::Refused(r),
-        },
+        Request::Command(c) => {
+            let t = machine.t();
+            match machine.command(&c) {
+                Ok(id) => {
+                    let _ = events.push(Event::new(t, 0, &["took ", c.name()]));
+                    Answer::Accepted(id)
+                }
+                Err(r) => {
+                    let _ = events.push(Event::new(t, 0, &["refused ", c.name(), ": ", &r.reason]));
+                    Answer::Refused(r)
+                }
+            }
+        }
         Request::Heartbeat => {
             machine.heartbeat();
             Answer::Accepted(0)
@@ -236,14 +284,19 @@ pub struct LoopEnd {
 pub fn link(initial: MachineState, lockstep: bool) -> (MachineLink, LoopEnd) {
     let (req_tx, req_rx) = rtrb::RingBuffer::new(256);
     let (ans_tx, ans_rx) = rtrb::RingBuffer::new(256);
-    let (ev_tx, ev_rx) = rtrb::RingBuffer::new(64);
+    let (ev_tx, ev_rx) = rtrb::RingBuffer::new(1024);
     let (input, output) = triple_buffer::triple_buffer(&initial);
     let stop = Arc::new(AtomicBool::new(false));
     (
         MachineLink {
             requests: Mutex::new((req_tx, ans_rx)),
             state: Mutex::new(output),
-            events: Mutex::new((ev_rx, Vec::new())),
+            events: Mutex::new(EventLog {
+                queue: ev_rx,
+                recent: std::collections::VecDeque::with_capacity(RECENT_EVENTS),
+                total: 0,
+                last_trip: None,
+            }),
             stop: stop.clone(),
             lockstep,
         },

@@ -29,6 +29,7 @@ use opcua::types::{
     DataTypeId, DataValue, Error as UaError, MessageSecurityMode, NodeId, ObjectId, QualifiedName, StatusCode, UAString, UserTokenPolicy,
     UserTokenType, Variant,
 };
+use opcua::types::{EUInformation, ExtensionObject, LocalizedText, VariableTypeId};
 
 use crate::machine_thread::{Answer, MachineLink, Request};
 use crate::users::{Role, Users};
@@ -177,6 +178,17 @@ struct InformationModel<'m> {
     last_refusal: Arc<Mutex<String>>,
 }
 
+/// (UNECE common code, display name, description)
+type Unit = (&'static str, &'static str, &'static str);
+const DEGREE: Unit = ("DD", "°", "degree (angle)");
+const DEGREE_PER_SECOND: Unit = ("E96", "°/s", "degree per second");
+const AMPERE: Unit = ("AMP", "A", "ampere");
+const VOLT: Unit = ("VLT", "V", "volt");
+const NEWTON_METRE: Unit = ("NU", "N·m", "newton metre");
+const MILLIMETRE: Unit = ("MMT", "mm", "millimetre");
+const SECOND: Unit = ("SEC", "s", "second");
+const MICROSECOND: Unit = ("B98", "µs", "microsecond");
+
 fn deg(x: f64) -> Variant {
     Variant::Double(x.to_degrees())
 }
@@ -196,6 +208,34 @@ impl InformationModel<'_> {
         let mut space = space.write();
         ObjectBuilder::new(&id, QualifiedName::new(self.ns, name), name).component_of(parent.clone()).insert(&mut *space);
         id
+    }
+
+    /// A variable in a unit: its EngineeringUnits property (UNECE Recommendation 20's
+    /// common code, as OPC UA Part 8 packs it into EUInformation.unitId).
+    fn measured(
+        &self,
+        parent: &NodeId,
+        path: &str,
+        name: &str,
+        unit: Unit,
+        read: impl Fn(&MachineState) -> Variant + Send + Sync + 'static,
+    ) {
+        self.variable(parent, path, name, DataTypeId::Double, Variant::Double(0.0), read);
+        let code = unit.0.bytes().fold(0i32, |id, c| (id << 8) | c as i32);
+        let eu = EUInformation {
+            namespace_uri: UAString::from("http://www.opcfoundation.org/UA/units/un/cefact"),
+            unit_id: code,
+            display_name: LocalizedText::from(unit.1),
+            description: LocalizedText::from(unit.2),
+        };
+        let space = self.manager.address_space();
+        let mut space = space.write();
+        VariableBuilder::new(&self.id(&format!("{path}.EngineeringUnits")), QualifiedName::new(0, "EngineeringUnits"), "EngineeringUnits")
+            .data_type(DataTypeId::EUInformation)
+            .value(Variant::ExtensionObject(ExtensionObject::from_message(eu)))
+            .has_type_definition(VariableTypeId::PropertyType)
+            .property_of(self.id(path))
+            .insert(&mut *space);
     }
 
     /// A variable read from the machine's state at every read and sampling.
@@ -236,30 +276,15 @@ impl InformationModel<'_> {
             let axis = self.object(&format!("Delta.Axes.Axis{n}"), &format!("Axis{n}"), &axes);
             let params = self.object(&format!("Delta.Axes.Axis{n}.ParameterSet"), "ParameterSet", &axis);
             let p = |name: &str| format!("Delta.Axes.Axis{n}.ParameterSet.{name}");
-            self.variable(&params, &p("ActualPosition"), "ActualPosition", DataTypeId::Double, Variant::Double(0.0), move |s| {
-                deg(s.axis_position_rad[i])
-            });
-            self.variable(&params, &p("ActualSpeed"), "ActualSpeed", DataTypeId::Double, Variant::Double(0.0), move |s| {
-                deg(s.axis_speed_rad_s[i])
-            });
+            self.measured(&params, &p("ActualPosition"), "ActualPosition", DEGREE, move |s| deg(s.axis_position_rad[i]));
+            self.measured(&params, &p("ActualSpeed"), "ActualSpeed", DEGREE_PER_SECOND, move |s| deg(s.axis_speed_rad_s[i]));
             let train = self.object(&format!("Delta.PowerTrains.PowerTrain{n}"), &format!("PowerTrain{n}"), &trains);
             let motor = self.object(&format!("Delta.PowerTrains.PowerTrain{n}.Motor"), "Motor", &train);
             let mp = self.object(&format!("Delta.PowerTrains.PowerTrain{n}.Motor.ParameterSet"), "ParameterSet", &motor);
             let q = |name: &str| format!("Delta.PowerTrains.PowerTrain{n}.Motor.ParameterSet.{name}");
-            self.variable(&mp, &q("MotorCurrent"), "MotorCurrent", DataTypeId::Double, Variant::Double(0.0), move |s| {
-                Variant::Double(s.motor_current_a[i])
-            });
-            self.variable(&mp, &q("MotorVoltage"), "MotorVoltage", DataTypeId::Double, Variant::Double(0.0), move |s| {
-                Variant::Double(s.voltage_v[i])
-            });
-            self.variable(
-                &mp,
-                &q("MotorAngle"),
-                "MotorAngle",
-                DataTypeId::Double,
-                Variant::Double(0.0),
-                move |s| deg(s.motor_angle_rad[i]),
-            );
+            self.measured(&mp, &q("MotorCurrent"), "MotorCurrent", AMPERE, move |s| Variant::Double(s.motor_current_a[i]));
+            self.measured(&mp, &q("MotorVoltage"), "MotorVoltage", VOLT, move |s| Variant::Double(s.voltage_v[i]));
+            self.measured(&mp, &q("MotorAngle"), "MotorAngle", DEGREE, move |s| deg(s.motor_angle_rad[i]));
             self.variable(&mp, &q("EncoderCounts"), "EncoderCounts", DataTypeId::Int64, Variant::Int64(0), move |s| {
                 Variant::Int64(s.motor_encoder_counts[i])
             });
@@ -268,79 +293,64 @@ impl InformationModel<'_> {
             });
             let gear = self.object(&format!("Delta.PowerTrains.PowerTrain{n}.Gear"), "Gear", &train);
             let gp = self.object(&format!("Delta.PowerTrains.PowerTrain{n}.Gear.ParameterSet"), "ParameterSet", &gear);
-            self.variable(
+            self.measured(
                 &gp,
                 &format!("Delta.PowerTrains.PowerTrain{n}.Gear.ParameterSet.GearTorque"),
                 "GearTorque",
-                DataTypeId::Double,
-                Variant::Double(0.0),
+                NEWTON_METRE,
                 move |s| Variant::Double(s.gear_torque_nm[i]),
             );
         }
         let platform = self.object("Delta.Platform", "Platform", &delta);
         for (k, axis) in ["X", "Y", "Z"].into_iter().enumerate() {
-            self.variable(&platform, &format!("Delta.Platform.{axis}"), axis, DataTypeId::Double, Variant::Double(0.0), move |s| {
-                mm(s.platform_fk_m[k])
+            self.measured(&platform, &format!("Delta.Platform.{axis}"), axis, MILLIMETRE, move |s| mm(s.platform_fk_m[k]));
+            self.measured(&platform, &format!("Delta.Platform.Reference{axis}"), &format!("Reference{axis}"), MILLIMETRE, move |s| {
+                mm(s.reference_m[k])
             });
-            self.variable(
-                &platform,
-                &format!("Delta.Platform.Reference{axis}"),
-                &format!("Reference{axis}"),
-                DataTypeId::Double,
-                Variant::Double(0.0),
-                move |s| mm(s.reference_m[k]),
-            );
-            self.variable(
-                &platform,
-                &format!("Delta.Platform.Physics{axis}"),
-                &format!("Physics{axis}"),
-                DataTypeId::Double,
-                Variant::Double(0.0),
-                move |s| mm(s.platform_m[k]),
-            );
+            self.measured(&platform, &format!("Delta.Platform.Physics{axis}"), &format!("Physics{axis}"), MILLIMETRE, move |s| {
+                mm(s.platform_m[k])
+            });
         }
         let safety = self.object("DeltaTwin.SafetyStates", "SafetyStates", &system);
         let safety_state = self.object("DeltaTwin.SafetyStates.SafetyState", "SafetyState", &safety);
         let sp = self.object("DeltaTwin.SafetyStates.SafetyState.ParameterSet", "ParameterSet", &safety_state);
         self.variable(&sp, "SafetyState.EmergencyStop", "EmergencyStop", DataTypeId::Boolean, Variant::Boolean(false), |s| {
-            Variant::Boolean(s.error_id == 1)
+            Variant::Boolean(s.group.error_id == 1)
         });
         self.variable(&sp, "SafetyState.DrivesOn", "DrivesOn", DataTypeId::Boolean, Variant::Boolean(false), |s| {
-            Variant::Boolean(s.drives_on)
+            Variant::Boolean(s.group.drives_on)
         });
 
         let group = self.object("AxesGroup", "AxesGroup", &system);
         self.variable(&group, "AxesGroup.GroupState", "GroupState", DataTypeId::String, Variant::from("GroupDisabled"), |s| {
-            Variant::from(s.group_state.name())
+            Variant::from(s.group.state.name())
         });
         self.variable(&group, "AxesGroup.GroupStateCode", "GroupStateCode", DataTypeId::Byte, Variant::Byte(0), |s| {
-            Variant::Byte(s.group_state.code())
+            Variant::Byte(s.group.state.code())
         });
         self.variable(&group, "AxesGroup.ActiveCommand", "ActiveCommand", DataTypeId::String, Variant::from(""), |s| {
-            Variant::from(s.active_command)
+            Variant::from(s.group.active_command)
         });
         self.variable(&group, "AxesGroup.ActiveCommandId", "ActiveCommandId", DataTypeId::UInt32, Variant::UInt32(0), |s| {
-            Variant::UInt32(s.active_id)
+            Variant::UInt32(s.group.active_id)
         });
-        self.variable(&group, "AxesGroup.Progress", "Progress", DataTypeId::Double, Variant::Double(0.0), |s| Variant::Double(s.progress));
-        self.variable(&group, "AxesGroup.Queued", "Queued", DataTypeId::UInt32, Variant::UInt32(0), |s| Variant::UInt32(s.queued as u32));
-        self.variable(&group, "AxesGroup.ErrorID", "ErrorID", DataTypeId::UInt16, Variant::UInt16(0), |s| Variant::UInt16(s.error_id));
-        self.variable(&group, "AxesGroup.SimulatedTime", "SimulatedTime", DataTypeId::Double, Variant::Double(0.0), |s| {
-            Variant::Double(s.t_s)
+        self.variable(&group, "AxesGroup.Progress", "Progress", DataTypeId::Double, Variant::Double(0.0), |s| {
+            Variant::Double(s.group.progress)
         });
+        self.variable(&group, "AxesGroup.Queued", "Queued", DataTypeId::UInt32, Variant::UInt32(0), |s| {
+            Variant::UInt32(s.group.queued as u32)
+        });
+        self.variable(&group, "AxesGroup.ErrorID", "ErrorID", DataTypeId::UInt16, Variant::UInt16(0), |s| {
+            Variant::UInt16(s.group.error_id)
+        });
+        self.measured(&group, "AxesGroup.SimulatedTime", "SimulatedTime", SECOND, |s| Variant::Double(s.t_s));
         self.variable(&group, "AxesGroup.Sample", "Sample", DataTypeId::UInt64, Variant::UInt64(0), |s| Variant::UInt64(s.sample));
         self.variable(&group, "AxesGroup.Overruns", "Overruns", DataTypeId::UInt64, Variant::UInt64(0), |s| {
             Variant::UInt64(s.figures.overruns)
         });
-        self.variable(&group, "AxesGroup.JitterP99", "JitterP99", DataTypeId::Double, Variant::Double(0.0), |s| {
-            Variant::Double(s.figures.jitter_p99_us)
-        });
-        self.variable(&group, "AxesGroup.JitterMax", "JitterMax", DataTypeId::Double, Variant::Double(0.0), |s| {
-            Variant::Double(s.figures.jitter_max_us)
-        });
-        self.variable(&group, "AxesGroup.ComputeP99", "ComputeP99", DataTypeId::Double, Variant::Double(0.0), |s| {
-            Variant::Double(s.figures.compute_p99_us)
-        });
+        self.measured(&group, "AxesGroup.JitterP99", "JitterP99", MICROSECOND, |s| Variant::Double(s.figures.jitter_p99_us));
+        self.measured(&group, "AxesGroup.JitterMax", "JitterMax", MICROSECOND, |s| Variant::Double(s.figures.jitter_max_us));
+        self.measured(&group, "AxesGroup.ComputeP99", "ComputeP99", MICROSECOND, |s| Variant::Double(s.figures.compute_p99_us));
         self.variable(&group, "AxesGroup.AchievedSpeed", "AchievedSpeed", DataTypeId::Double, Variant::Double(0.0), |s| {
             Variant::Double(s.figures.achieved_speed)
         });
@@ -358,7 +368,7 @@ impl InformationModel<'_> {
                 .insert(&mut *space);
         }
         let link = self.link.clone();
-        self.manager.inner().add_read_callback(jet.clone(), move |_, _, _| Ok(DataValue::new_now(link.state().jet_open)));
+        self.manager.inner().add_read_callback(jet.clone(), move |_, _, _| Ok(DataValue::new_now(link.state().group.jet_open)));
         let link = self.link.clone();
         self.manager.inner().add_write_callback(jet, move |value, _| match value.value {
             Some(Variant::Boolean(open)) => status_of(ask(&link, GroupCommand::SetJet { open, buffer: BufferMode::Aborting }).map(drop)),

@@ -98,8 +98,8 @@ pub fn decode(b: &[u8]) -> Result<ProcessInput, Option<u32>> {
 /// Encodes the answer into `out`.
 pub fn encode(s: &MachineState, sequence: u32, refused: bool, lockstep: bool, out: &mut [u8; OUT_SIZE]) {
     let mut status = 0u16;
-    status |= s.drives_on as u16;
-    status |= ((s.group_state == GroupState::GroupErrorStop) as u16) << 1;
+    status |= s.group.drives_on as u16;
+    status |= ((s.group.state == GroupState::GroupErrorStop) as u16) << 1;
     status |= (refused as u16) << 2;
     status |= (lockstep as u16) << 3;
     status |= (s.arm_encoder_counts.is_some() as u16) << 4;
@@ -107,8 +107,8 @@ pub fn encode(s: &MachineState, sequence: u32, refused: bool, lockstep: bool, ou
     out[4..6].copy_from_slice(&VERSION.to_le_bytes());
     out[6..8].copy_from_slice(&status.to_le_bytes());
     out[8..12].copy_from_slice(&sequence.to_le_bytes());
-    out[12..14].copy_from_slice(&s.error_id.to_le_bytes());
-    out[14] = s.group_state.code();
+    out[12..14].copy_from_slice(&s.group.error_id.to_le_bytes());
+    out[14] = s.group.state.code();
     out[15] = 0;
     out[16..24].copy_from_slice(&s.sample.to_le_bytes());
     out[24..32].copy_from_slice(&s.t_s.to_le_bytes());
@@ -136,10 +136,10 @@ pub fn serve(link: Arc<MachineLink>, socket: UdpSocket) -> std::io::Result<()> {
         let (sequence, refused) = match decode(&datagram[..n]) {
             Ok(input) => {
                 let state = link.state();
-                if input.reset && state.group_state == GroupState::GroupErrorStop {
+                if input.reset && state.group.state == GroupState::GroupErrorStop {
                     let _ = link.ask(Request::Command(GroupCommand::Reset), Duration::from_secs(5));
                 }
-                if input.enable && link.state().group_state == GroupState::GroupDisabled {
+                if input.enable && link.state().group.state == GroupState::GroupDisabled {
                     let _ = link.ask(Request::Command(GroupCommand::Enable), Duration::from_secs(5));
                 }
                 let voltages = Request::Voltages { voltage_v: input.voltage_v, sequence: input.sequence };

@@ -11,7 +11,7 @@ use serde::Serialize;
 
 use super::command::{BufferMode, GroupCommand, Refusal, RefusalKind};
 use super::group_state::GroupState;
-use super::linear_move::LinearMove;
+use super::linear_move::{LinearMove, Planner};
 use super::move_limits::MoveLimits;
 use crate::kinematics::check_point;
 use crate::model::DeltaModel;
@@ -49,7 +49,7 @@ impl Default for GroupSettings {
 }
 
 /// What the group is doing, as a PLC reads it.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub struct GroupStatus {
     pub state: GroupState,
     /// The block whose motion is in progress, and its id (0 when none).
@@ -95,6 +95,7 @@ pub struct AxesGroup<'m> {
     drives_on: bool,
     error: Option<(ErrorId, String)>,
     next_id: u32,
+    planner: Planner,
 }
 
 impl<'m> AxesGroup<'m> {
@@ -112,6 +113,7 @@ impl<'m> AxesGroup<'m> {
             drives_on: false,
             error: None,
             next_id: 1,
+            planner: Planner::default(),
         }
     }
 
@@ -157,13 +159,15 @@ impl<'m> AxesGroup<'m> {
         while let Some(m) = self.motion.as_ref().filter(|m| t >= m.plan.end_s()) {
             let end = m.plan.end_s();
             self.rest = m.plan.sample(end);
-            self.motion = None;
+            if let Some(done) = self.motion.take() {
+                self.planner.recycle(done.plan);
+            }
             while let Some(next) = self.queue.pop_front() {
                 if let Some(open) = next.jet {
                     self.jet_open = open;
                     continue;
                 }
-                match LinearMove::plan(&self.rest, next.target, &next.limits, end) {
+                match LinearMove::plan_with(&mut self.planner, &self.rest, next.target, &next.limits, end) {
                     Ok(plan) => self.motion = Some(Motion { plan, block: next.block, id: next.id }),
                     Err(e) => self.trip(ErrorId::PlantFault, format!("{} #{}: {}", next.block, next.id, e.0), t),
                 }
@@ -330,15 +334,21 @@ impl<'m> AxesGroup<'m> {
 
     fn start(&mut self, target: Vector3<f64>, limits: MoveLimits, block: &'static str, t: f64) -> Result<(), Refusal> {
         let from = self.sample(t);
-        let plan = LinearMove::plan(&from, target, &limits, t).map_err(|e| Refusal::new(RefusalKind::OutOfRange, e.0))?;
-        self.motion = Some(Motion { plan, block, id: self.next_id });
+        let plan =
+            LinearMove::plan_with(&mut self.planner, &from, target, &limits, t).map_err(|e| Refusal::new(RefusalKind::OutOfRange, e.0))?;
+        if let Some(old) = self.motion.replace(Motion { plan, block, id: self.next_id }) {
+            self.planner.recycle(old.plan);
+        }
         Ok(())
     }
 
     /// Brings the motion in progress to standstill at `limits` (velocity to zero); at rest, holds.
     fn stop_at(&mut self, limits: MoveLimits, block: &'static str, t: f64) {
         let from = self.sample(t);
-        self.motion = LinearMove::stop(&from, &limits, t).ok().map(|plan| Motion { plan, block, id: self.next_id });
+        let stop = LinearMove::stop(&mut self.planner, &from, &limits, t).ok().map(|plan| Motion { plan, block, id: self.next_id });
+        if let Some(old) = std::mem::replace(&mut self.motion, stop) {
+            self.planner.recycle(old.plan);
+        }
         if self.motion.is_none() {
             self.rest = ReferenceSample { velocity: Vector3::zeros(), acceleration: Vector3::zeros(), ..from };
         }

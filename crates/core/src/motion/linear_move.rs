@@ -28,9 +28,56 @@ pub struct LinearMove {
 #[derive(Debug, Clone, PartialEq)]
 pub struct PlanError(pub String);
 
+/// Ruckig's calculator and a few trajectories, made once: planning a move in the loop
+/// then allocates nothing (a move's trajectory comes from here and goes back when it ends).
+pub struct Planner {
+    otg: Ruckig<3, ThrowErrorHandler>,
+    spares: Vec<Trajectory<3>>,
+}
+
+impl Default for Planner {
+    fn default() -> Self {
+        Planner { otg: Ruckig::new(None, 1e-3), spares: (0..4).map(|_| Trajectory::new(None)).collect() }
+    }
+}
+
+impl Planner {
+    fn calculate(&mut self, input: &InputParameter<3>) -> Result<Trajectory<3>, String> {
+        let mut trajectory = self.spares.pop().unwrap_or_else(|| Trajectory::new(None));
+        match self.otg.calculate(input, &mut trajectory) {
+            Ok(RuckigResult::Working) | Ok(RuckigResult::Finished) => Ok(trajectory),
+            other => {
+                self.spares.push(trajectory);
+                Err(match other {
+                    Ok(r) => format!("{r:?}"),
+                    Err(e) => e.to_string(),
+                })
+            }
+        }
+    }
+
+    /// Takes back a move that ended, for the next.
+    pub fn recycle(&mut self, done: LinearMove) {
+        if self.spares.len() < self.spares.capacity() {
+            self.spares.push(done.trajectory);
+        }
+    }
+}
+
 impl LinearMove {
     /// Plans from `from` (sampled at `start_s`) to `target` at rest.
     pub fn plan(from: &ReferenceSample, target: Vector3<f64>, limits: &MoveLimits, start_s: f64) -> Result<LinearMove, PlanError> {
+        Self::plan_with(&mut Planner::default(), from, target, limits, start_s)
+    }
+
+    /// The same, with `planner`'s calculator and trajectories.
+    pub fn plan_with(
+        planner: &mut Planner,
+        from: &ReferenceSample,
+        target: Vector3<f64>,
+        limits: &MoveLimits,
+        start_s: f64,
+    ) -> Result<LinearMove, PlanError> {
         let mut input = InputParameter::<3>::new(None);
         input.synchronization = Synchronization::Phase;
         let path = target - from.position;
@@ -51,18 +98,15 @@ impl LinearMove {
             input.max_acceleration[i] = limits.acceleration_m_s2 * share;
             input.max_jerk[i] = limits.jerk_m_s3 * share;
         }
-        let mut trajectory = Trajectory::<3>::new(None);
-        let mut otg = Ruckig::<3, ThrowErrorHandler>::new(None, 1e-3);
-        match otg.calculate(&input, &mut trajectory) {
-            Ok(RuckigResult::Working) | Ok(RuckigResult::Finished) => Ok(LinearMove { trajectory, start_s, target }),
-            Ok(other) => Err(PlanError(format!("the jerk-limited profile failed ({other:?})"))),
+        match planner.calculate(&input) {
+            Ok(trajectory) => Ok(LinearMove { trajectory, start_s, target }),
             Err(e) => Err(PlanError(format!("the jerk-limited profile failed: {e}"))),
         }
     }
 
     /// Brings `from`'s velocity to zero at the deceleration and jerk of `limits`, along
     /// the direction it is moving in (MC_GroupStop, and the emergency stop).
-    pub fn stop(from: &ReferenceSample, limits: &MoveLimits, start_s: f64) -> Result<LinearMove, PlanError> {
+    pub fn stop(planner: &mut Planner, from: &ReferenceSample, limits: &MoveLimits, start_s: f64) -> Result<LinearMove, PlanError> {
         let speed = from.velocity.norm();
         if speed == 0.0 && from.acceleration.norm() == 0.0 {
             return Err(PlanError("already at rest".into()));
@@ -80,15 +124,12 @@ impl LinearMove {
             input.max_acceleration[i] = limits.acceleration_m_s2 * share;
             input.max_jerk[i] = limits.jerk_m_s3 * share;
         }
-        let mut trajectory = Trajectory::<3>::new(None);
-        let mut otg = Ruckig::<3, ThrowErrorHandler>::new(None, 1e-3);
-        match otg.calculate(&input, &mut trajectory) {
-            Ok(RuckigResult::Working) | Ok(RuckigResult::Finished) => {
+        match planner.calculate(&input) {
+            Ok(trajectory) => {
                 let mut stopped = LinearMove { trajectory, start_s, target: from.position };
                 stopped.target = stopped.sample_profile(stopped.duration_s()).position;
                 Ok(stopped)
             }
-            Ok(other) => Err(PlanError(format!("the stopping profile failed ({other:?})"))),
             Err(e) => Err(PlanError(format!("the stopping profile failed: {e}"))),
         }
     }

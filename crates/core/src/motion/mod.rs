@@ -12,6 +12,6 @@ mod program;
 pub use axes_group::{AxesGroup, ErrorId, GroupSettings, GroupStatus};
 pub use command::{BufferMode, GroupCommand, Refusal, RefusalKind};
 pub use group_state::GroupState;
-pub use linear_move::{LinearMove, PlanError};
+pub use linear_move::{LinearMove, PlanError, Planner};
 pub use move_limits::MoveLimits;
 pub use program::{command_of, ProgramPlayer};

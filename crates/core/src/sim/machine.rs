@@ -14,7 +14,7 @@ use super::realtime::LoopFigures;
 use crate::config::Scenario;
 use crate::error::Result;
 use crate::model::DeltaModel;
-use crate::motion::{AxesGroup, ErrorId, GroupCommand, GroupSettings, GroupState, Refusal};
+use crate::motion::{AxesGroup, ErrorId, GroupCommand, GroupSettings, GroupStatus, Refusal};
 
 /// The watchdogs (None: off).
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
@@ -26,19 +26,29 @@ pub struct MachineSettings {
     pub group: GroupSettings,
 }
 
+/// The mechanism's link poses at one sample (base frame), for a live view off the loop.
+#[derive(Debug, Clone, Copy)]
+pub struct LinkPoses {
+    pub count: usize,
+    pub poses: [nalgebra::Isometry3<f64>; MAX_LINKS],
+}
+
+/// The most links a published state carries (the Delta has 12).
+pub const MAX_LINKS: usize = 32;
+
+impl Default for LinkPoses {
+    fn default() -> Self {
+        LinkPoses { count: 0, poses: [nalgebra::Isometry3::identity(); MAX_LINKS] }
+    }
+}
+
 /// What the machine reports at one control sample (SI inside; the servers convert).
 #[derive(Debug, Clone, Copy, Serialize)]
 pub struct MachineState {
     pub sample: u64,
     pub t_s: f64,
-    pub group_state: GroupState,
-    pub active_command: &'static str,
-    pub active_id: u32,
-    pub progress: f64,
-    pub queued: usize,
-    pub jet_open: bool,
-    pub drives_on: bool,
-    pub error_id: u16,
+    /// The axes group: its state, the active command and its progress, the jet, the drives, the ErrorID.
+    pub group: GroupStatus,
     /// The drives' encoder angles (the loop's feedback), their rates (differenced, as a
     /// drive reports them), the motor sides'
     /// angles at the output, motor currents, gear torques.
@@ -58,6 +68,11 @@ pub struct MachineState {
     pub figures: LoopFigures,
     /// The last process data's sequence number (a controller on the wire).
     pub process_data_sequence: u32,
+    /// The last sample's frame and link poses: what a recording of `run` shows.
+    #[serde(skip)]
+    pub frame: Frame,
+    #[serde(skip)]
+    pub links: LinkPoses,
 }
 
 pub struct Machine<'a> {
@@ -204,14 +219,7 @@ impl<'a> Machine<'a> {
         MachineState {
             sample: self.k,
             t_s: t,
-            group_state: status.state,
-            active_command: status.active_command,
-            active_id: status.active_id,
-            progress: status.progress,
-            queued: status.queued,
-            jet_open: status.jet_open,
-            drives_on: status.drives_on,
-            error_id: status.error_id,
+            group: status,
             axis_position_rad: out.theta_encoder_rad,
             axis_speed_rad_s: self.encoder_rate_rad_s,
             motor_angle_rad: out.motor_theta_rad,
@@ -225,6 +233,16 @@ impl<'a> Machine<'a> {
             platform_m: out.platform_m,
             figures: self.figures,
             process_data_sequence: self.wire.map_or(0, |w| w.2),
+            frame: self.frame,
+            links: {
+                let plant = self.closed.session().plant();
+                let count = self.model.mechanism.links.len().min(MAX_LINKS);
+                let mut links = LinkPoses { count, ..LinkPoses::default() };
+                for (id, pose) in links.poses.iter_mut().enumerate().take(count) {
+                    *pose = plant.link_pose(id);
+                }
+                links
+            },
         }
     }
 }

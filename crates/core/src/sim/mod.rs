@@ -15,5 +15,5 @@ mod runner;
 pub use cancel::{message as cancel_message, CancelToken};
 pub use closed_loop::{run, ClosedLoop, DriveMode, LoopFault, RunOutcome};
 pub use frame::{Fanout, Frame, Observer};
-pub use machine::{Machine, MachineSettings, MachineState};
+pub use machine::{LinkPoses, Machine, MachineSettings, MachineState, MAX_LINKS};
 pub use runner::{check_plant, check_reachability, prepare, ControllerReport, Observers, Runner, ScenarioReport};
