@@ -80,7 +80,7 @@ fn a_period_allocates_nothing_outside_the_physics_engines_step() {
     for _ in 0..periods {
         machine.step().unwrap();
         let state = machine.state();
-        moved = moved.max(state.platform_m[0].abs());
+        moved = moved.max(state.outputs.platform_m[0].abs());
     }
     WATCHING.with(|w| w.set(false));
     let (rapier, elsewhere) = (IN_RAPIER.load(Ordering::Relaxed), ELSEWHERE.load(Ordering::Relaxed));

@@ -224,13 +224,29 @@ pub fn run(args: ServeArgs) -> Result<()> {
             if args.lockstep { "lockstep: AxesGroup.Step(n) advances time".to_string() } else { format!("{}x real time", args.speed) }
         );
         let stop_after = args.for_s.map(Duration::from_secs_f64);
+        let speed = args.speed;
         let watcher = {
             let handle = handle.clone();
             let link = link.clone();
             tokio::spawn(async move {
                 let mut logged = 0;
+                let (mut overruns, mut checked) = (0u64, Instant::now());
                 loop {
                     tokio::time::sleep(Duration::from_millis(50)).await;
+                    // a twin that falls behind says so, every 5 s while it does
+                    if !lockstep && checked.elapsed() >= Duration::from_secs(5) {
+                        let f = link.state().figures;
+                        if f.overruns > overruns {
+                            eprintln!(
+                                "warning: {} overruns in the last {:.0} s (worst {:.1} periods late); achieved speed {:.3}x of {speed}x",
+                                f.overruns - overruns,
+                                checked.elapsed().as_secs_f64(),
+                                f.worst_overrun_periods,
+                                f.achieved_speed
+                            );
+                        }
+                        (overruns, checked) = (f.overruns, Instant::now());
+                    }
                     let (events, next) = link.events_since(logged);
                     for e in &events {
                         if e.is_trip() {
@@ -302,6 +318,14 @@ fn print_summary(s: &Summary) {
     }
     let f = &s.figures;
     if f.periods > 0 {
+        if f.overruns > 0 {
+            println!(
+                "the twin fell behind {} times: it ran at {:.3}x, not {}",
+                f.overruns,
+                f.achieved_speed,
+                s.clock.trim_start_matches("paced at ")
+            );
+        }
         println!(
             "loop: {} periods, {} overruns (worst {:.2} periods), jitter p50/p99/max {:.0}/{:.0}/{:.0} µs, compute p50/p99/max {:.0}/{:.0}/{:.0} µs, achieved speed {:.3}x",
             f.periods, f.overruns, f.worst_overrun_periods, f.jitter_p50_us, f.jitter_p99_us, f.jitter_max_us, f.compute_p50_us, f.compute_p99_us, f.compute_max_us, f.achieved_speed

@@ -276,15 +276,15 @@ impl InformationModel<'_> {
             let axis = self.object(&format!("Delta.Axes.Axis{n}"), &format!("Axis{n}"), &axes);
             let params = self.object(&format!("Delta.Axes.Axis{n}.ParameterSet"), "ParameterSet", &axis);
             let p = |name: &str| format!("Delta.Axes.Axis{n}.ParameterSet.{name}");
-            self.measured(&params, &p("ActualPosition"), "ActualPosition", DEGREE, move |s| deg(s.axis_position_rad[i]));
+            self.measured(&params, &p("ActualPosition"), "ActualPosition", DEGREE, move |s| deg(s.outputs.theta_encoder_rad[i]));
             self.measured(&params, &p("ActualSpeed"), "ActualSpeed", DEGREE_PER_SECOND, move |s| deg(s.axis_speed_rad_s[i]));
             let train = self.object(&format!("Delta.PowerTrains.PowerTrain{n}"), &format!("PowerTrain{n}"), &trains);
             let motor = self.object(&format!("Delta.PowerTrains.PowerTrain{n}.Motor"), "Motor", &train);
             let mp = self.object(&format!("Delta.PowerTrains.PowerTrain{n}.Motor.ParameterSet"), "ParameterSet", &motor);
             let q = |name: &str| format!("Delta.PowerTrains.PowerTrain{n}.Motor.ParameterSet.{name}");
-            self.measured(&mp, &q("MotorCurrent"), "MotorCurrent", AMPERE, move |s| Variant::Double(s.motor_current_a[i]));
-            self.measured(&mp, &q("MotorVoltage"), "MotorVoltage", VOLT, move |s| Variant::Double(s.voltage_v[i]));
-            self.measured(&mp, &q("MotorAngle"), "MotorAngle", DEGREE, move |s| deg(s.motor_angle_rad[i]));
+            self.measured(&mp, &q("MotorCurrent"), "MotorCurrent", AMPERE, move |s| Variant::Double(s.outputs.motor[i].current_a));
+            self.measured(&mp, &q("MotorVoltage"), "MotorVoltage", VOLT, move |s| Variant::Double(s.outputs.motor[i].voltage_v));
+            self.measured(&mp, &q("MotorAngle"), "MotorAngle", DEGREE, move |s| deg(s.outputs.motor_theta_rad[i]));
             self.variable(&mp, &q("EncoderCounts"), "EncoderCounts", DataTypeId::Int64, Variant::Int64(0), move |s| {
                 Variant::Int64(s.motor_encoder_counts[i])
             });
@@ -298,17 +298,17 @@ impl InformationModel<'_> {
                 &format!("Delta.PowerTrains.PowerTrain{n}.Gear.ParameterSet.GearTorque"),
                 "GearTorque",
                 NEWTON_METRE,
-                move |s| Variant::Double(s.gear_torque_nm[i]),
+                move |s| Variant::Double(s.outputs.gear_torque_nm[i]),
             );
         }
         let platform = self.object("Delta.Platform", "Platform", &delta);
         for (k, axis) in ["X", "Y", "Z"].into_iter().enumerate() {
-            self.measured(&platform, &format!("Delta.Platform.{axis}"), axis, MILLIMETRE, move |s| mm(s.platform_fk_m[k]));
+            self.measured(&platform, &format!("Delta.Platform.{axis}"), axis, MILLIMETRE, move |s| mm(s.outputs.platform_fk_m[k]));
             self.measured(&platform, &format!("Delta.Platform.Reference{axis}"), &format!("Reference{axis}"), MILLIMETRE, move |s| {
                 mm(s.reference_m[k])
             });
             self.measured(&platform, &format!("Delta.Platform.Physics{axis}"), &format!("Physics{axis}"), MILLIMETRE, move |s| {
-                mm(s.platform_m[k])
+                mm(s.outputs.platform_m[k])
             });
         }
         let safety = self.object("DeltaTwin.SafetyStates", "SafetyStates", &system);
@@ -480,7 +480,7 @@ impl InformationModel<'_> {
             &[("X", DataTypeId::Double), ("Y", DataTypeId::Double), ("Z", DataTypeId::Double)],
             move |_| {
                 let s = link.state();
-                Ok(s.platform_fk_m.iter().map(|x| mm(*x)).collect())
+                Ok(s.outputs.platform_fk_m.iter().map(|x| mm(*x)).collect())
             },
         );
         let link = self.link.clone();

@@ -116,8 +116,8 @@ pub fn encode(s: &MachineState, sequence: u32, refused: bool, lockstep: bool, ou
     for i in 0..3 {
         out[32 + 8 * i..40 + 8 * i].copy_from_slice(&s.motor_encoder_counts[i].to_le_bytes());
         out[56 + 8 * i..64 + 8 * i].copy_from_slice(&arm[i].to_le_bytes());
-        out[80 + 8 * i..88 + 8 * i].copy_from_slice(&s.motor_current_a[i].to_le_bytes());
-        out[104 + 8 * i..112 + 8 * i].copy_from_slice(&s.axis_position_rad[i].to_le_bytes());
+        out[80 + 8 * i..88 + 8 * i].copy_from_slice(&s.outputs.motor[i].current_a.to_le_bytes());
+        out[104 + 8 * i..112 + 8 * i].copy_from_slice(&s.outputs.theta_encoder_rad[i].to_le_bytes());
     }
 }
 

@@ -80,7 +80,7 @@ pub enum StepError {
 
 /// The state after the last step, as the outputs read it. Angles in rad, positions in
 /// the work frame (m).
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, Copy)]
 pub struct PlantOutputs {
     pub t_s: f64,
     /// The reading of the encoders the position loop reads (`[sensors]

@@ -6,8 +6,6 @@
 //!
 //! A step allocates nothing and takes no lock: the state is a `Copy` struct.
 
-use serde::Serialize;
-
 use super::closed_loop::{ClosedLoop, DriveMode};
 use super::frame::Frame;
 use super::realtime::LoopFigures;
@@ -15,6 +13,7 @@ use crate::config::Scenario;
 use crate::error::Result;
 use crate::model::DeltaModel;
 use crate::motion::{AxesGroup, ErrorId, GroupCommand, GroupSettings, GroupStatus, Refusal};
+use crate::plant::PlantOutputs;
 
 /// The watchdogs (None: off).
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
@@ -43,35 +42,28 @@ impl Default for LinkPoses {
 }
 
 /// What the machine reports at one control sample (SI inside; the servers convert).
-#[derive(Debug, Clone, Copy, Serialize)]
+#[derive(Debug, Clone, Copy)]
 pub struct MachineState {
     pub sample: u64,
     pub t_s: f64,
     /// The axes group: its state, the active command and its progress, the jet, the drives, the ErrorID.
     pub group: GroupStatus,
-    /// The drives' encoder angles (the loop's feedback), their rates (differenced, as a
-    /// drive reports them), the motor sides'
-    /// angles at the output, motor currents, gear torques.
-    pub axis_position_rad: [f64; 3],
+    /// The plant's outputs: the drives' encoder angles (the loop's feedback), the motor
+    /// sides' angles, the motors' voltages and currents, the gear torques, the platform
+    /// by FK and by the physics.
+    pub outputs: PlantOutputs,
+    /// The encoder angles' rates, differenced over one period, as a drive reports them.
     pub axis_speed_rad_s: [f64; 3],
-    pub motor_angle_rad: [f64; 3],
-    pub motor_current_a: [f64; 3],
-    pub gear_torque_nm: [f64; 3],
-    pub voltage_v: [f64; 3],
     /// Motor-shaft encoder counts (from θ = 0, the base plane) and the arm encoders', when fitted.
     pub motor_encoder_counts: [i64; 3],
     pub arm_encoder_counts: Option<[i64; 3]>,
-    /// Work frame (m): the reference, FK of the encoders, the physics platform.
+    /// The group's reference, work frame (m).
     pub reference_m: [f64; 3],
-    pub platform_fk_m: [f64; 3],
-    pub platform_m: [f64; 3],
     pub figures: LoopFigures,
     /// The last process data's sequence number (a controller on the wire).
     pub process_data_sequence: u32,
     /// The last sample's frame and link poses: what a recording of `run` shows.
-    #[serde(skip)]
     pub frame: Frame,
-    #[serde(skip)]
     pub links: LinkPoses,
 }
 
@@ -220,17 +212,11 @@ impl<'a> Machine<'a> {
             sample: self.k,
             t_s: t,
             group: status,
-            axis_position_rad: out.theta_encoder_rad,
+            outputs: out,
             axis_speed_rad_s: self.encoder_rate_rad_s,
-            motor_angle_rad: out.motor_theta_rad,
-            motor_current_a: out.motor.map(|m| m.current_a),
-            gear_torque_nm: out.gear_torque_nm,
-            voltage_v: out.motor.map(|m| m.voltage_v),
             motor_encoder_counts: motor_counts,
             arm_encoder_counts: arm_counts,
             reference_m: self.group.sample(t).position.into(),
-            platform_fk_m: out.platform_fk_m,
-            platform_m: out.platform_m,
             figures: self.figures,
             process_data_sequence: self.wire.map_or(0, |w| w.2),
             frame: self.frame,
