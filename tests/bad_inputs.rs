@@ -168,6 +168,10 @@ const CASES: &[(&str, &[&str])] = &[
     // inputs that are not regular files are refused at once, not read without end
     ("model_calibration_device.toml", &["/dev/zero", "not a regular file"]),
     ("model_device.toml", &["/dev/urandom", "not a regular file"]),
+    // a motion program: a bad block, a bad limit, a target the group refuses
+    ("program_unknown_block.toml", &["program_unknown_block.toml", "line 26", "trajectory.steps.block", "unknown variant `move_absolut`"]),
+    ("program_bad_limit.toml", &["program_bad_limit.toml", "trajectory.steps[1].velocity_mm_per_s", "must be finite and > 0"]),
+    ("program_unreachable.toml", &["program_unreachable.toml", "trajectory.steps[1]", "refused at t = 0.010 s", "leaves the workspace"]),
 ];
 
 #[test]

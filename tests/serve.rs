@@ -478,3 +478,25 @@ fn silent_process_data_stops_the_machine_and_a_bad_datagram_is_refused() {
     assert_eq!(state, 5, "GroupErrorStop");
     assert_eq!(status & 0b11, 0b10, "drives off, error stop");
 }
+
+#[test]
+fn bad_serve_input_exits_2_naming_the_file_the_key_and_the_reason() {
+    let dir = tempfile::tempdir().unwrap();
+    let users = dir.path().join("users.toml");
+    std::fs::write(&users, "[[users]]\nname = \"plc\"\nrole = \"operator\"\npassword_argon2 = \"secret\"\n").unwrap();
+    let program = common::root().join(PROGRAM);
+    let cases: [(&[&str], &[&str]); 4] = [
+        (&["--users", &users.to_string_lossy()], &["users.toml", "users[0].password_argon2", "not a PHC hash string"]),
+        (&["--users", "/no/such/users.toml"], &["/no/such/users.toml", "cannot read"]),
+        (&["--speed", "0"], &["--speed", "> 0"]),
+        (&["--process-data-timeout-s", "NaN"], &["--process-data-timeout-s", "finite"]),
+    ];
+    for (args, words) in cases {
+        let out = Command::new(bin()).arg("serve").arg(&program).args(args).current_dir(dir.path()).output().unwrap();
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{args:?}: {err}");
+        for w in words {
+            assert!(err.contains(w), "{args:?}: {err} lacks {w:?}");
+        }
+    }
+}
