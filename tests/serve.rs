@@ -299,7 +299,8 @@ fn a_thousand_malformed_calls_and_writes_leave_the_server_serving() {
 fn a_client_killed_mid_move_trips_the_heartbeat_stop() {
     use std::io::BufRead;
     let python = python();
-    let server = Server::start_clocked(false, &["--heartbeat-timeout-s", "0.5"]);
+    // a timeout a loaded CI machine cannot trip by stalling the commander
+    let server = Server::start_clocked(false, &["--heartbeat-timeout-s", "1.0"]);
     let (cert, key) = server.trusted_certificate(&python, "plc");
     let mut commander = Command::new(&python)
         .arg(common::root().join("tests/serve/faults.py"))
@@ -315,7 +316,7 @@ fn a_client_killed_mid_move_trips_the_heartbeat_stop() {
     assert_eq!(before["GroupState"], "GroupMoving", "{before}");
     commander.kill().unwrap();
     commander.wait().unwrap();
-    std::thread::sleep(Duration::from_millis(1500));
+    std::thread::sleep(Duration::from_millis(3000));
     let after = run_python(&python, "faults.py", &["observe", &server.url(), &cert.to_string_lossy(), &key.to_string_lossy()]);
     eprintln!("{before}\n{after}");
     assert_eq!(after["GroupState"], "GroupErrorStop", "{after}");
@@ -447,7 +448,8 @@ fn datagram(control: u16, sequence: u32, v: [f64; 3]) -> Vec<u8> {
 /// refused and applies nothing.
 #[test]
 fn silent_process_data_stops_the_machine_and_a_bad_datagram_is_refused() {
-    let server = Server::launch("scenarios/paper_step.toml", false, true, &[]);
+    // a timeout a loaded CI machine cannot trip by stalling this test's sender
+    let server = Server::launch("scenarios/paper_step.toml", false, true, &["--process-data-timeout-s", "0.5"]);
     let socket = std::net::UdpSocket::bind("127.0.0.1:0").unwrap();
     socket.set_read_timeout(Some(Duration::from_secs(5))).unwrap();
     let to = ("127.0.0.1", server.udp.unwrap());
@@ -471,8 +473,8 @@ fn silent_process_data_stops_the_machine_and_a_bad_datagram_is_refused() {
     assert_eq!((status & 1, error, state), (1, 0, 1), "drives on, no error, GroupStandby");
     let (status, _, _) = exchange(&datagram(1, 201, [f64::NAN, 0.0, 0.0]));
     assert_eq!(status & 0b100, 0b100, "a NaN voltage is refused");
-    // silence past the 50 ms timeout
-    std::thread::sleep(Duration::from_millis(300));
+    // silence past the timeout
+    std::thread::sleep(Duration::from_millis(1500));
     let (status, error, state) = exchange(&datagram(0, 202, [0.0; 3]));
     assert_eq!(error, 3, "ErrorID 3: process data timeout");
     assert_eq!(state, 5, "GroupErrorStop");

@@ -144,7 +144,7 @@ async def fuzz(m):
 async def commander(m):
     await m.call("MC_GroupEnable")
     await m.call("Heartbeat")
-    await m.move((0.0, 0.0, -80.0), 20.0, 500.0, 10000.0, buffered=False)
+    await m.move((0.0, 0.0, -80.0), 10.0, 500.0, 10000.0, buffered=False)  # 8 s: still moving when killed
     print("moving", flush=True)
     while True:
         await m.call("Heartbeat")
