@@ -15,6 +15,9 @@ pub fn root() -> PathBuf {
 /// tests' temporary folder, made once and kept while its packages import.
 pub fn python_with(venv_name: &str, packages: &[&str], check_import: &str) -> PathBuf {
     use std::process::Command;
+    // the tests of one binary run in parallel: one of them makes the venv, the others wait
+    static MAKING: std::sync::Mutex<()> = std::sync::Mutex::new(());
+    let _one_at_a_time = MAKING.lock().unwrap_or_else(|e| e.into_inner());
     let venv = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join(venv_name);
     let python = venv.join("bin/python");
     let has = |py: &PathBuf| Command::new(py).args(["-c", check_import]).status().is_ok_and(|s| s.success());
