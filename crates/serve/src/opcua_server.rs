@@ -8,7 +8,6 @@
 //! Motor and Gear, SafetyStates with EmergencyStop) as plain objects and variables: the
 //! companion's type nodes are not loaded, so a client browses by name, not by type.
 
-use std::collections::BTreeSet;
 use std::path::PathBuf;
 use std::str::FromStr;
 use std::sync::{Arc, Mutex};
@@ -263,7 +262,6 @@ impl InformationModel<'_> {
     }
 
     fn add(self) {
-        let ns = self.ns;
         let objects: NodeId = ObjectId::ObjectsFolder.into();
         let device_set = self.object("DeviceSet", "DeviceSet", &objects);
         let system = self.object("DeltaTwin", "MotionDeviceSystem", &device_set);
@@ -370,23 +368,21 @@ impl InformationModel<'_> {
         let link = self.link.clone();
         self.manager.inner().add_read_callback(jet.clone(), move |_, _, _| Ok(DataValue::new_now(link.state().group.jet_open)));
         let link = self.link.clone();
+        let refusal = self.last_refusal.clone();
         self.manager.inner().add_write_callback(jet, move |value, _| match value.value {
-            Some(Variant::Boolean(open)) => status_of(ask(&link, GroupCommand::SetJet { open, buffer: BufferMode::Aborting }).map(drop)),
+            Some(Variant::Boolean(open)) => ask_noting(&link, &refusal, GroupCommand::SetJet { open, buffer: BufferMode::Aborting })
+                .map_or_else(|code| code, |_| StatusCode::Good),
             _ => StatusCode::BadTypeMismatch,
         });
-        let refusal = self.last_refusal.clone();
         let link = self.link.clone();
         self.variable(&group, "AxesGroup.ErrorText", "ErrorText", DataTypeId::String, Variant::from(""), move |_| {
             Variant::from(link.error_text())
         });
-        self.variable(&group, "AxesGroup.LastRefusal", "LastRefusal", DataTypeId::String, Variant::from(""), |_| Variant::Empty);
-        {
-            let refusal = refusal.clone();
-            self.manager.inner().add_read_callback(self.id("AxesGroup.LastRefusal"), move |_, _, _| {
-                Ok(DataValue::new_now(Variant::from(refusal.lock().unwrap_or_else(|e| e.into_inner()).clone())))
-            });
-        }
-        self.methods(&group, ns);
+        let refusal = self.last_refusal.clone();
+        self.variable(&group, "AxesGroup.LastRefusal", "LastRefusal", DataTypeId::String, Variant::from(""), move |_| {
+            Variant::from(refusal.lock().unwrap_or_else(|e| e.into_inner()).clone())
+        });
+        self.methods(&group);
     }
 
     fn method(
@@ -418,7 +414,7 @@ impl InformationModel<'_> {
         self.manager.inner().add_method_callback(id, call);
     }
 
-    fn methods(&self, group: &NodeId, _ns: u16) {
+    fn methods(&self, group: &NodeId) {
         let simple = |command: GroupCommand| {
             let link = self.link.clone();
             let refusal = self.last_refusal.clone();
@@ -553,9 +549,3 @@ fn ask_noting(link: &MachineLink, last: &Mutex<String>, command: GroupCommand) -
         code
     })
 }
-
-fn status_of(r: Result<(), (StatusCode, String)>) -> StatusCode {
-    r.map_or_else(|(c, _)| c, |()| StatusCode::Good)
-}
-
-pub type EndpointIds = BTreeSet<String>;

@@ -58,8 +58,4 @@ impl<'m> ProgramPlayer<'m> {
     pub fn group(&self) -> &AxesGroup<'m> {
         &self.group
     }
-
-    pub fn group_mut(&mut self) -> &mut AxesGroup<'m> {
-        &mut self.group
-    }
 }

@@ -74,8 +74,8 @@ pub struct Machine<'a> {
     settings: MachineSettings,
     dt: f64,
     k: u64,
-    /// With a controller on the wire: its last voltages, when they came, their sequence number.
-    wire: Option<([f64; 3], f64, u32)>,
+    /// With a controller on the wire: its last voltages and their sequence number.
+    wire: Option<([f64; 3], u32)>,
     external: bool,
     last_heartbeat_s: f64,
     last_process_data_s: f64,
@@ -136,7 +136,7 @@ impl<'a> Machine<'a> {
 
     /// Voltages from the controller on the wire, held until the next.
     pub fn set_voltages(&mut self, voltage_v: [f64; 3], sequence: u32) {
-        self.wire = Some((voltage_v, self.t(), sequence));
+        self.wire = Some((voltage_v, sequence));
         self.last_process_data_s = self.t();
     }
 
@@ -218,7 +218,7 @@ impl<'a> Machine<'a> {
             arm_encoder_counts: arm_counts,
             reference_m: self.group.sample(t).position.into(),
             figures: self.figures,
-            process_data_sequence: self.wire.map_or(0, |w| w.2),
+            process_data_sequence: self.wire.map_or(0, |w| w.1),
             frame: self.frame,
             links: {
                 let plant = self.closed.session().plant();
