@@ -6,7 +6,7 @@ use std::path::{Path, PathBuf};
 use std::sync::OnceLock;
 
 use crate::bench::BenchCommand;
-use crate::commands::{calibrate, export, fuzzy, kin, model, report, run, serve, sweep, tune, validate};
+use crate::commands::{calibrate, export, fuzzy, identify, kin, model, replay, report, run, serve, sweep, tune, validate};
 use crate::recording::RerunTarget;
 use delta_twin_core::control::Registry;
 use delta_twin_core::plant::{Engine, Formulation, GearCoupling, PhysicsConfig};
@@ -28,6 +28,10 @@ pub enum Command {
     },
     /// Run a scenario headlessly with every controller it compares.
     Run(run::RunArgs),
+    /// The twin of one machine: design an excitation experiment, identify `[plant]` from its logs.
+    Identify(identify::IdentifyArgs),
+    /// Replay a machine's log on the twin (the digital shadow): where the two part.
+    Replay(replay::ReplayArgs),
     /// Serve the twin as a machine: OPC UA (OPC 40010-1, PLCopen group blocks), in real
     /// time or in lockstep (docs/commissioning.md).
     Serve(serve::ServeArgs),
@@ -232,6 +236,8 @@ pub fn run(cli: Cli) -> Result<()> {
         }
         Some(Command::Run(args)) => run::run(args),
         Some(Command::Serve(args)) => serve::run(args),
+        Some(Command::Replay(args)) => replay::run(args),
+        Some(Command::Identify(args)) => identify::run(args),
         Some(Command::Report { out, json, studies }) => report::run(out, json, &studies),
         Some(Command::Bench { mode, speed }) => crate::bench::run(mode, speed),
         Some(Command::Kin { op }) => kin::run(op),

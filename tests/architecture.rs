@@ -11,7 +11,7 @@ use std::path::{Path, PathBuf};
 /// Reading an input file and reading a fixed-length array sit at the bottom with the
 /// error: the URDF loader and every config type use them.
 /// The axes group (motion) reads the reference's types and sits below the controllers.
-const ROOMS: [&str; 14] = [
+const ROOMS: [&str; 15] = [
     "error",
     "input_file",
     "fixed_array",
@@ -23,6 +23,7 @@ const ROOMS: [&str; 14] = [
     "motion",
     "control",
     "config",
+    "machine_log",
     "sim",
     "study",
     "fmi",

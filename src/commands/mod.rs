@@ -3,8 +3,10 @@
 pub mod calibrate;
 pub mod export;
 pub mod fuzzy;
+pub mod identify;
 pub mod kin;
 pub mod model;
+pub mod replay;
 pub mod report;
 pub mod report_drivetrain;
 pub mod results;

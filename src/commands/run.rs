@@ -8,6 +8,7 @@ use std::path::{Path, PathBuf};
 
 use crate::cli::{default_scenario, print_json};
 use crate::outputs::csv::CsvRows;
+use crate::outputs::machine_log::{self, MachineLogRows};
 use crate::recording::{self, RerunObserver, RerunTarget};
 use delta_twin_core::config::{same_file, Scenario};
 use delta_twin_core::plant::DeltaPlant;
@@ -24,6 +25,10 @@ pub struct RunArgs {
     /// Write the time series as CSV.
     #[arg(long, value_name = "FILE")]
     pub csv: Option<PathBuf>,
+    /// Write each controller's run as a machine log (docs/twin-your-machine.md), which
+    /// `replay` and `identify` read; several controllers get FILE-<kind>.csv.
+    #[arg(long, value_name = "FILE.csv")]
+    pub log: Option<PathBuf>,
     #[command(flatten)]
     pub recording: RerunArgs,
 }
@@ -57,7 +62,7 @@ impl RunArgs {
     /// What `cargo run --release` runs: the paper step, recorded to `target`.
     pub fn main_job(target: RerunTarget) -> Self {
         let RerunTarget::Save(path) = target else { unreachable!("the main job saves its recording") };
-        RunArgs { scenario: None, json: false, csv: None, recording: RerunArgs { rerun: Some(path), ..RerunArgs::default() } }
+        RunArgs { scenario: None, json: false, csv: None, log: None, recording: RerunArgs { rerun: Some(path), ..RerunArgs::default() } }
     }
 
     fn rerun_target(&self) -> Option<RerunTarget> {
@@ -90,6 +95,8 @@ pub struct RunOptions {
     pub csv: Option<PathBuf>,
     /// Keep every frame in memory (for figures); off, memory stays flat.
     pub keep_frames: bool,
+    /// The machine log to write (`run --log`).
+    pub log: Option<PathBuf>,
 }
 
 /// A scenario's runs: the report, and each controller's frames if they were kept.
@@ -110,6 +117,7 @@ impl Runs {
 struct Outputs {
     frames: Vec<Frame>,
     csv: Option<CsvRows>,
+    log: Option<MachineLogRows>,
     progress: Option<Progress>,
     live: Option<RerunObserver>,
 }
@@ -122,6 +130,9 @@ impl Outputs {
         }
         if let Some(c) = self.csv.as_mut() {
             all.push(c);
+        }
+        if let Some(l) = self.log.as_mut() {
+            all.push(l);
         }
         if let Some(p) = self.progress.as_mut() {
             all.push(p);
@@ -155,6 +166,7 @@ pub fn execute_scenario(mut scenario: Scenario, options: &RunOptions) -> Result<
         outputs.push(Outputs {
             frames: Vec::new(),
             csv: options.csv.as_ref().map(|_| CsvRows::new(kind.as_str(), csv_every)).transpose()?,
+            log: options.log.as_ref().map(|_| MachineLogRows::new(&model, &scenario)).transpose()?,
             progress: bars.as_ref().map(|m| Progress { bar: m.add(progress_bar(kind.as_str(), scenario.duration_s)), count: 0 }),
             live: rec
                 .as_ref()
@@ -178,6 +190,9 @@ pub fn execute_scenario(mut scenario: Scenario, options: &RunOptions) -> Result<
         }
         frames.push((kind.clone(), o.frames));
         csv_parts.extend(o.csv);
+        if let (Some(rows), Some(dest)) = (o.log, &options.log) {
+            rows.finish(&machine_log::path_for(dest, kind.as_str(), scenario.compare.len()))?;
+        }
     }
     if let (Some(rec), Some(t)) = (rec, &target) {
         recording::finish(rec, t)?;
@@ -212,15 +227,24 @@ pub fn run(args: RunArgs) -> Result<()> {
     if let Some(c) = &args.csv {
         check_output("--csv", c, &path)?;
     }
+    if let Some(l) = &args.log {
+        check_output("--log", l, &path)?;
+    }
     if let Some(RerunTarget::Save(p)) = &target {
         check_output("--rerun", p, &path)?;
     }
     let progress = !args.json && std::io::stderr().is_terminal();
     let scenario = Scenario::load_with(&path, crate::cli::registry())?;
     let csv = args.csv.clone().or_else(|| scenario.outputs.csv.clone());
-    let runs = execute_scenario(scenario, &RunOptions { progress, rerun: target.clone(), csv: csv.clone(), keep_frames: false })?;
+    let options = RunOptions { progress, rerun: target.clone(), csv: csv.clone(), keep_frames: false, log: args.log.clone() };
+    let runs = execute_scenario(scenario, &options)?;
     if let (Some(c), false) = (&csv, args.json) {
         println!("wrote {}", c.display());
+    }
+    if let (Some(l), false) = (&args.log, args.json) {
+        for kind in &runs.scenario.compare {
+            println!("wrote {}", machine_log::path_for(l, kind.as_str(), runs.scenario.compare.len()).display());
+        }
     }
     if args.json {
         print_json(&runs.report);

@@ -5,5 +5,6 @@
 pub mod atomic;
 pub mod csv;
 pub mod fmu_archive;
+pub mod machine_log;
 pub mod sweep_files;
 pub mod tune_files;

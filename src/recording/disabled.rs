@@ -63,3 +63,20 @@ impl Observer for RerunObserver {
 pub fn default_recording(scenario_name: &str) -> PathBuf {
     Path::new("out").join(format!("{scenario_name}.rrd"))
 }
+
+/// Never made either.
+pub enum GhostMachine {}
+
+impl GhostMachine {
+    pub fn new(rec: &Recording, _: &str, _: f64, _: f64) -> Self {
+        match *rec {}
+    }
+
+    pub fn observe(&mut self, _: &DeltaModel, _: f64, _: &[f64; 3]) {
+        match *self {}
+    }
+
+    pub fn error(&self) -> Option<&str> {
+        match *self {}
+    }
+}

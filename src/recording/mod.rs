@@ -7,8 +7,8 @@ mod layout;
 mod sink;
 
 #[cfg(feature = "rerun")]
-pub use sink::{default_recording, finish, log_lamp, open, RerunObserver, RerunTarget, VIEWER_INSTALL_HINT};
+pub use sink::{default_recording, finish, log_lamp, open, GhostMachine, RerunObserver, RerunTarget, VIEWER_INSTALL_HINT};
 #[cfg(not(feature = "rerun"))]
 mod disabled;
 #[cfg(not(feature = "rerun"))]
-pub use disabled::{default_recording, finish, log_lamp, open, RerunObserver, RerunTarget, VIEWER_INSTALL_HINT};
+pub use disabled::{default_recording, finish, log_lamp, open, GhostMachine, RerunObserver, RerunTarget, VIEWER_INSTALL_HINT};

@@ -449,3 +449,50 @@ pub fn finish(rec: RecordingStream, target: &RerunTarget) -> Result<()> {
 pub fn default_recording(scenario_name: &str) -> PathBuf {
     Path::new("out").join(format!("{scenario_name}.rrd"))
 }
+
+/// The machine from a log, drawn as a ghost in a twin's 3D view (`replay`): each
+/// arm's shoulder, elbow and wrist and the platform at the logged angles, in grey.
+pub struct GhostMachine {
+    rec: RecordingStream,
+    path: String,
+    every: usize,
+    count: usize,
+    error: Option<String>,
+}
+
+impl GhostMachine {
+    pub fn new(rec: &RecordingStream, controller: &str, control_rate_hz: f64, rate_3d_hz: f64) -> Self {
+        let every = (control_rate_hz / rate_3d_hz.min(control_rate_hz)).round().max(1.0) as usize;
+        GhostMachine { rec: rec.clone(), path: format!("world/{controller}/ghost"), every, count: 0, error: None }
+    }
+
+    /// The machine at logged arm angles `theta` (rad) at time `t`.
+    pub fn observe(&mut self, model: &DeltaModel, t: f64, theta: &[f64; 3]) {
+        let k = &model.kinematics;
+        let due = self.count.is_multiple_of(self.every);
+        self.count += 1;
+        let Some(p) = due.then(|| k.fk(theta).ok()).flatten() else { return };
+        let strips: Vec<Vec<[f32; 3]>> = (0..3)
+            .map(|i| {
+                let u = nalgebra::Vector3::new(k.phi[i].cos(), k.phi[i].sin(), 0.0);
+                let shoulder = u * k.base_radius;
+                let elbow = shoulder + k.upper_arm * (theta[i].cos() * u - theta[i].sin() * nalgebra::Vector3::z());
+                vec![f32s(&shoulder), f32s(&elbow), f32s(&(p + u * k.platform_radius))]
+            })
+            .collect();
+        self.rec.set_duration_secs(TIMELINE, t);
+        let grey = Color::from_unmultiplied_rgba(120, 120, 120, 160);
+        let r = self.rec.log(format!("{}/arms", self.path), &LineStrips3D::new(strips).with_colors([grey]).with_radii([0.004]));
+        if let (Err(e), None) = (r, &self.error) {
+            self.error = Some(e.to_string());
+        }
+        let r = self.rec.log(format!("{}/platform", self.path), &Points3D::new([f32s(&p)]).with_colors([grey]).with_radii([0.012]));
+        if let (Err(e), None) = (r, &self.error) {
+            self.error = Some(e.to_string());
+        }
+    }
+
+    pub fn error(&self) -> Option<&str> {
+        self.error.as_deref()
+    }
+}

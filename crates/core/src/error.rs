@@ -15,6 +15,10 @@ pub enum Error {
     #[error("{file}: {location}key `{key}`: {reason}")]
     Scenario { file: PathBuf, location: String, key: String, reason: String },
 
+    /// A machine log's bad column or row (`at` is "row N (line L): " or empty).
+    #[error("{file}: {at}column `{column}`: {reason}")]
+    Log { file: PathBuf, at: String, column: String, reason: String },
+
     /// A point outside the workspace (the message says where and why).
     #[error("{0}")]
     Unreachable(String),

@@ -11,19 +11,35 @@ use crate::error::{Error, Result};
 /// URDF is 30 kB), far below what would strain memory.
 pub const MAX_INPUT_BYTES: u64 = 16 * 1024 * 1024;
 
-/// The bytes of the regular file at `path`, or why it is not read.
-pub fn read_bytes(path: &Path) -> Result<Vec<u8>> {
+/// The largest machine log read, streamed (an hour at 1 kHz with both encoders is
+/// about 1.6 GB).
+pub const MAX_LOG_BYTES: u64 = 4 * 1024 * 1024 * 1024;
+
+/// A regular file of at most `limit` bytes, opened, with its length.
+fn open_regular(path: &Path, limit: u64) -> Result<(std::fs::File, u64)> {
     let refuse = |reason: String| Error::Read { file: path.to_path_buf(), reason };
     let meta = std::fs::metadata(path).map_err(|e| refuse(e.to_string()))?;
     if !meta.is_file() {
         let what = if meta.is_dir() { "a folder" } else { "a device, pipe or socket" };
         return Err(refuse(format!("is {what}, not a regular file")));
     }
-    if meta.len() > MAX_INPUT_BYTES {
-        return Err(refuse(format!("is {} bytes, over the {MAX_INPUT_BYTES}-byte limit for an input file", meta.len())));
+    if meta.len() > limit {
+        return Err(refuse(format!("is {} bytes, over the {limit}-byte limit for this input", meta.len())));
     }
-    let mut bytes = Vec::with_capacity(meta.len() as usize);
-    let file = std::fs::File::open(path).map_err(|e| refuse(e.to_string()))?;
+    Ok((std::fs::File::open(path).map_err(|e| refuse(e.to_string()))?, meta.len()))
+}
+
+/// A large input (a machine log) to stream: a regular file of at most
+/// [`MAX_LOG_BYTES`], read no further than that however it grows.
+pub fn open_stream(path: &Path) -> Result<std::io::Take<std::fs::File>> {
+    Ok(open_regular(path, MAX_LOG_BYTES)?.0.take(MAX_LOG_BYTES))
+}
+
+/// The bytes of the regular file at `path`, or why it is not read.
+pub fn read_bytes(path: &Path) -> Result<Vec<u8>> {
+    let refuse = |reason: String| Error::Read { file: path.to_path_buf(), reason };
+    let (file, len) = open_regular(path, MAX_INPUT_BYTES)?;
+    let mut bytes = Vec::with_capacity(len as usize);
     // a file that grows while it is read still stops at the limit
     file.take(MAX_INPUT_BYTES + 1).read_to_end(&mut bytes).map_err(|e| refuse(e.to_string()))?;
     if bytes.len() as u64 > MAX_INPUT_BYTES {

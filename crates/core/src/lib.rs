@@ -17,6 +17,8 @@
 //! - [`control`]: the `Controller` block, its `Registry` (pid, fuzzy_pid,
 //!   computed_torque, adrc, and yours) and the shared feedforward;
 //! - [`config`]: scenario files as typed configs, errors located at their key;
+//! - [`machine_log`]: a machine's log (encoder counts, currents, references), read
+//!   and written;
 //! - [`sim`]: the closed loop, its frames and metrics, and the `Runner`;
 //! - [`study`]: sweeps, tuning, validation;
 //! - [`fmi`]: the plant session's FMI 2.0 description (the C ABI is `crates/fmu`).
@@ -28,6 +30,7 @@ mod fixed_array;
 pub mod fmi;
 mod input_file;
 pub mod kinematics;
+pub mod machine_log;
 mod model;
 pub mod motion;
 pub mod plant;
@@ -37,5 +40,5 @@ pub mod sim;
 pub mod study;
 
 pub use error::{Error, Result};
-pub use input_file::{read_bytes, read_text, MAX_INPUT_BYTES};
+pub use input_file::{open_stream, read_bytes, read_text, MAX_INPUT_BYTES, MAX_LOG_BYTES};
 pub use model::{DeltaModel, DEFAULT_MODEL};

@@ -2,6 +2,8 @@
 //! value reported at its file, line, column and key. Nothing here runs anything.
 
 mod calibration_table;
+mod excitation_scenario;
+mod machine_file;
 mod model_calibration;
 mod scenario;
 mod scenario_file;
@@ -10,6 +12,8 @@ mod toml_error;
 
 pub use crate::control::LoopMode;
 pub use calibration_table::{CalibrationSection, CalibrationStudy, PoseGrid, PoseSelection, CALIBRATION_KEYS};
+pub use excitation_scenario::excitation_scenario;
+pub use machine_file::MachineFile;
 pub use model_calibration::ModelCalibration;
 pub use scenario::{same_file, ControlSection, OutputSection, Scenario};
 pub use scenario_file::ScenarioFile;

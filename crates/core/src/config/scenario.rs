@@ -109,6 +109,10 @@ pub struct Scenario {
     /// controller's model becomes the calibrated machine; the true plant is unchanged.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub model_calibration: Option<PathBuf>,
+    /// An identified machine from `identify` (relative to the scenario file): its
+    /// `[plant]` keys become this scenario's true plant.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub machine: Option<PathBuf>,
     pub duration_s: f64,
     #[serde(default)]
     pub payload_kg: f64,
@@ -198,6 +202,7 @@ impl Scenario {
         let mut s: Scenario = toml::from_str(text).map_err(|e| toml_error(path, text, e))?;
         s.source = path.to_path_buf();
         s.registry = registry.clone();
+        s.apply_machine().map_err(|e| toml_error::locate(e, doc.get_ref(), text))?;
         // a range check names its key; the document knows where that key's value is
         s.validate().map_err(|e| toml_error::locate(e, doc.get_ref(), text))?;
         Ok(s)
@@ -295,6 +300,16 @@ impl Scenario {
             Some(m) => self.source.parent().unwrap_or(Path::new(".")).join(m),
             None => crate::model::DeltaModel::default_path_near(self.source.parent().unwrap_or(Path::new("."))),
         }
+    }
+
+    /// Takes the identified machine `machine` names into `[plant]` (once: the key is
+    /// then cleared, so a scenario that is saved again carries the merged plant).
+    pub fn apply_machine(&mut self) -> Result<()> {
+        let Some(m) = self.machine.take() else { return Ok(()) };
+        let path = if m.is_absolute() { m.clone() } else { self.source.parent().unwrap_or(Path::new(".")).join(&m) };
+        let file = super::MachineFile::load(&path)?;
+        self.plant = file.merged_into(&self.plant).map_err(|(k, r)| self.bad(k, format!("{r} ({})", path.display())))?;
+        Ok(())
     }
 
     /// The calibration file's path, relative to the scenario file.

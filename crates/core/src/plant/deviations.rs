@@ -62,7 +62,7 @@ impl PerArm {
         }
     }
 
-    fn values(&self) -> [f64; 3] {
+    pub fn values(&self) -> [f64; 3] {
         [0, 1, 2].map(|i| self.arm(i))
     }
 }
@@ -138,6 +138,10 @@ pub struct PlantSection {
     /// Scale on the shoulders' static (breakaway) friction, on top of the Coulomb scale.
     #[serde(default = "one")]
     pub static_friction_scale: PerArm,
+    /// Scale on the shoulders' Stribeck velocity (where the friction falls from the
+    /// static to the Coulomb level).
+    #[serde(default = "one")]
+    pub stribeck_velocity_scale: PerArm,
     /// The machine as built, not as drawn (`kinematics/geometric_errors.rs`): each upper arm's length
     /// from the shoulder axis to its elbow balls (mm).
     #[serde(default = "zero")]
@@ -197,6 +201,7 @@ impl Default for PlantSection {
             backlash_scale: one(),
             gear_stiffness_scale: one(),
             static_friction_scale: one(),
+            stribeck_velocity_scale: one(),
             upper_arm_length_error_mm: zero(),
             rod_a_length_error_mm: zero(),
             rod_b_length_error_mm: zero(),
@@ -285,6 +290,7 @@ impl PlantSection {
             ("gearhead_efficiency_scale", self.gearhead_efficiency_scale.values()),
             ("gear_stiffness_scale", self.gear_stiffness_scale.values()),
             ("static_friction_scale", self.static_friction_scale.values()),
+            ("stribeck_velocity_scale", self.stribeck_velocity_scale.values()),
         ];
         for (k, v) in scales {
             if let Some(x) = v.iter().find(|x| !(**x > 0.0 && x.is_finite())) {
@@ -324,6 +330,7 @@ impl PlantSection {
                 ("backlash_scale", self.backlash_scale),
                 ("gear_stiffness_scale", self.gear_stiffness_scale),
                 ("static_friction_scale", self.static_friction_scale),
+                ("stribeck_velocity_scale", self.stribeck_velocity_scale),
             ];
             if let Some((k, _)) = gear.iter().find(|(_, v)| v.values() != [1.0; 3]) {
                 return bad(

@@ -87,16 +87,33 @@ impl DcMotor {
             // the voltage that yields the clamped current over this step
             applied = (emf + m.resistance_ohm * (i - self.current_a * decay) / (1.0 - decay)).clamp(-vmax, vmax);
         }
+        self.conduct(i, dt_s, applied, voltage_cmd_v.abs() > vmax, current_limited)
+    }
+
+    /// Advances by `dt` with the drive's current loop holding `current_a` (a drive in
+    /// current mode, as a log's currents replay): the current within the drive's limit,
+    /// the voltage what it takes at joint speed `omega` in steady state.
+    pub fn step_current(&mut self, current_a: f64, joint_speed_rad_s: f64, dt_s: f64) -> MotorOutput {
+        let limit = self.current_limit_a();
+        let i = current_a.clamp(-limit, limit);
+        let vmax = self.spec.drive.supply_voltage_v;
+        let v = self.steady_voltage(i, joint_speed_rad_s);
+        self.conduct(i, dt_s, v.clamp(-vmax, vmax), v.abs() > vmax, current_a.abs() > limit)
+    }
+
+    /// Carries current `i` for `dt`: the I²t budget, and the torque through the gearhead.
+    fn conduct(&mut self, i: f64, dt_s: f64, voltage_v: f64, voltage_saturated: bool, current_limited: bool) -> MotorOutput {
+        let (m, g) = (&self.spec.motor, &self.spec.gearhead);
         self.current_a = i;
         self.i2t = (self.i2t + (i * i - self.continuous_current().powi(2)) * dt_s).max(0.0);
         let motor_torque = m.torque_constant_nm_per_a * i;
         let joint_torque = (motor_torque * g.ratio * g.efficiency).clamp(-g.intermittent_torque_nm, g.intermittent_torque_nm);
         MotorOutput {
-            voltage_v: applied,
+            voltage_v,
             current_a: i,
             motor_torque_nm: motor_torque,
             joint_torque_nm: joint_torque,
-            voltage_saturated: voltage_cmd_v.abs() > vmax,
+            voltage_saturated,
             current_limited,
         }
     }

@@ -48,6 +48,9 @@ pub enum Drive {
     /// electrics are bypassed (an ideal torque source; the rotors' inertia stays in the
     /// physics, and a compliant gear still carries the torque through its play).
     JointTorque([f64; 3]),
+    /// Motor currents (A) the drives' current loops hold (an ideal current loop within
+    /// the drive's limits): the torque follows the true torque constant and gear.
+    Current([f64; 3]),
 }
 
 /// The inputs, held over one communication step.
@@ -99,6 +102,9 @@ pub struct PlantOutputs {
     pub gear_torque_nm: [f64; 3],
     /// The last physics step's motor outputs (voltage applied, current, joint torque).
     pub motor: [MotorOutput; 3],
+    /// The currents the drives report: the motors' with the drives' measurement noise
+    /// (`[sensors] current_noise_a`).
+    pub current_measured_a: [f64; 3],
     /// FK of the encoder reading with the controller's (nominal or calibrated) kinematics;
     /// NaN where FK fails.
     pub platform_fk_m: [f64; 3],
@@ -129,6 +135,9 @@ pub struct PlantSession {
     /// The fitted encoders, the set the loop reads first.
     encoders: EncoderBank,
     readings: EncoderReadings,
+    /// The drives' current measurement noise (A, 1 sigma) and its stream.
+    current_noise: Option<(f64, rand_chacha::ChaCha8Rng)>,
+    current_measured: [f64; 3],
     watchdog: Watchdog,
     dt_s: f64,
     motor: [MotorOutput; 3],
@@ -190,6 +199,11 @@ impl PlantSession {
             impact_substeps: ImpactSubsteps::of(&settings.physics, compliant),
             encoders: EncoderBank::new(&truth, s),
             readings: EncoderReadings::default(),
+            current_noise: (s.current_noise_a > 0.0).then(|| {
+                // a stream of its own, so the encoders' noise is the same with or without it
+                (s.current_noise_a, <rand_chacha::ChaCha8Rng as rand::SeedableRng>::seed_from_u64(s.seed ^ CURRENT_NOISE_STREAM))
+            }),
+            current_measured: [0.0; 3],
             watchdog: Watchdog::new(model, settings.max_closure_mm * 1e-3),
             dt_s: settings.physics.dt_s,
             motor: [MotorOutput::default(); 3],
@@ -234,6 +248,7 @@ impl PlantSession {
             let mut drive = |i: usize, speed: f64, h: f64| {
                 out[i] = match inputs.drive {
                     Drive::Voltage(v) => motors[i].step(v[i], speed, h),
+                    Drive::Current(c) => motors[i].step_current(c[i], speed, h),
                     Drive::JointTorque(t) => MotorOutput { current_a: t[i] / per_amp[i], joint_torque_nm: t[i], ..MotorOutput::default() },
                 };
                 out[i].joint_torque_nm
@@ -271,6 +286,12 @@ impl PlantSession {
         self.omega = self.plant.theta_rate();
         self.motor_theta = [0, 1, 2].map(|i| self.drivetrains[i].motor_theta(self.theta[i]));
         self.readings = self.encoders.sample(self.theta, &self.drivetrains);
+        self.current_measured = self.motor.map(|m| m.current_a);
+        if let Some((sigma, rng)) = &mut self.current_noise {
+            for c in &mut self.current_measured {
+                *c += *sigma * super::encoder::standard_normal(rng);
+            }
+        }
         let measured = self.readings.at(self.encoders.read()).expect("the read encoder is fitted");
         if measured.iter().zip(&self.measured_fk.0).any(|(a, b)| a.to_bits() != b.to_bits()) {
             let kin = &self.kinematics;
@@ -299,6 +320,7 @@ impl PlantSession {
             omega_rad_s: self.omega,
             gear_torque_nm: self.gear_torque,
             motor: self.motor,
+            current_measured_a: self.current_measured,
             platform_fk_m: fk.into(),
             platform_m: kin.base_to_work(self.plant.platform_position()).into(),
             closure_m: self.closure_m,
@@ -340,10 +362,14 @@ impl PlantSession {
     }
 }
 
+/// Mixed into the seed for the current measurement's stream.
+const CURRENT_NOISE_STREAM: u64 = 0x6375_7272_656e_7473;
+
 fn check_finite(inputs: &PlantInputs) -> Result<(), StepError> {
     let (name, drive) = match inputs.drive {
         Drive::Voltage(v) => ("voltage", v),
         Drive::JointTorque(t) => ("joint torque", t),
+        Drive::Current(c) => ("current", c),
     };
     let all = [(name, drive), ("load torque", inputs.load_torque_nm), ("platform force", inputs.platform_force_n)];
     match all.iter().flat_map(|(n, v)| v.iter().map(move |x| (*n, *x))).find(|(_, x)| !x.is_finite()) {

@@ -25,6 +25,14 @@ pub struct SensorSettings {
     /// Every encoder fitted, `encoder_location`'s among them (`["motor", "arm"]`: dual
     /// feedback). Empty: that one alone.
     pub encoders: Vec<EncoderLocation>,
+    /// Gaussian noise on the currents the drives report (A, 1 sigma): what a drive's
+    /// current measurement adds (its own stream of the seed). The motors carry the true current.
+    #[serde(skip_serializing_if = "is_zero")]
+    pub current_noise_a: f64,
+}
+
+fn is_zero(v: &f64) -> bool {
+    *v == 0.0
 }
 
 /// The encoders of `a` and then those of `b` it lacks.
@@ -70,7 +78,14 @@ impl EncoderLocation {
 
 impl Default for SensorSettings {
     fn default() -> Self {
-        SensorSettings { encoder: true, noise_counts: 0.0, seed: 1, encoder_location: EncoderLocation::Motor, encoders: Vec::new() }
+        SensorSettings {
+            encoder: true,
+            noise_counts: 0.0,
+            seed: 1,
+            encoder_location: EncoderLocation::Motor,
+            encoders: Vec::new(),
+            current_noise_a: 0.0,
+        }
     }
 }
 

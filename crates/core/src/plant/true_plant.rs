@@ -101,6 +101,7 @@ impl TruePlant {
                 friction.stribeck = if ideal { None } else { friction.stribeck };
                 if let Some(s) = &mut friction.stribeck {
                     s.static_nm *= dev.coulomb_friction_scale.arm(i) * dev.static_friction_scale.arm(i);
+                    s.velocity_rad_s *= dev.stribeck_velocity_scale.arm(i);
                 }
             }
         }

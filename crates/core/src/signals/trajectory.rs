@@ -4,6 +4,7 @@
 use nalgebra::Vector3;
 use serde::{Deserialize, Serialize};
 
+use super::excitation::ExcitationSpec;
 use super::profile::min_jerk;
 use super::program::ProgramSpec;
 
@@ -27,6 +28,8 @@ pub enum TrajectorySpec {
     CleaningPass(CleaningPassSpec),
     /// The group blocks a PLC sends, each at its time (`motion::ProgramPlayer` plays it).
     Program(ProgramSpec),
+    /// An identification experiment (`signals/excitation.rs`).
+    Excitation(ExcitationSpec),
 }
 
 /// The names of the kinds, to read `kind` on its own.
@@ -39,6 +42,7 @@ enum TrajectoryKind {
     Waypoints,
     CleaningPass,
     Program,
+    Excitation,
 }
 
 /// The paper's step: the reference jumps to `target_mm` at `at_s`.
@@ -133,6 +137,7 @@ pub fn check_spanned(table: toml::Spanned<toml::de::DeValue<'_>>) -> Result<(), 
         TrajectoryKind::Waypoints => WaypointsSpec::deserialize(rest).map(drop),
         TrajectoryKind::CleaningPass => CleaningPassSpec::deserialize(rest).map(drop),
         TrajectoryKind::Program => ProgramSpec::deserialize(rest).map(drop),
+        TrajectoryKind::Excitation => ExcitationSpec::deserialize(rest).map(drop),
     };
     checked.map_err(|e| (e.span(), e.message().to_string()))
 }
@@ -277,6 +282,7 @@ impl TrajectorySpec {
                 }
             }
             TrajectorySpec::Program(program) => return program.validate().map_err(|(k, r)| (format!("trajectory.{k}"), r)),
+            TrajectorySpec::Excitation(e) => return e.validate().map_err(|(k, r)| (format!("trajectory.{k}"), r)),
         }
         Ok(())
     }
@@ -350,6 +356,7 @@ impl TrajectorySpec {
                 }
             }
             TrajectorySpec::Program(_) => ReferenceSample::at_rest(Vector3::zeros()),
+            TrajectorySpec::Excitation(e) => e.sample(t),
         }
     }
 
@@ -379,6 +386,7 @@ impl TrajectorySpec {
                 Some(approach_s + lower_s + pass_s + retract_s)
             }
             TrajectorySpec::Program(_) => None,
+            TrajectorySpec::Excitation(e) => Some(e.duration_s()),
         }
     }
 

@@ -28,7 +28,7 @@ use crate::model::DeltaModel;
 use crate::motion::{ErrorId, GroupSettings, ProgramPlayer};
 use crate::plant::{Drive, EncoderLocation, LampClearance, PlantInputs, PlantSession};
 use crate::signals::disturbance;
-use crate::signals::{JointReference, JointTargets, ReferenceSource};
+use crate::signals::{JointReference, JointTargets, ReferenceSample, ReferenceSource};
 
 #[derive(Debug, Clone, Serialize)]
 pub struct RunOutcome {
@@ -73,6 +73,8 @@ pub enum DriveMode {
     Servo,
     /// Voltages from a controller outside the twin (on the wire), held to the next sample.
     External([f64; 3]),
+    /// Currents (A) a drive in current mode holds to the next sample (a log's, replayed).
+    Current([f64; 3]),
     /// The drives are off; the holding brakes hold the arms.
     Off,
 }
@@ -157,14 +159,21 @@ impl<'a> ClosedLoop<'a> {
     /// valve a PLC switches (None: open while the reference is over the lamp, as a
     /// scenario's jet is). `drive` says whose voltage reaches the motors.
     pub fn sample(&mut self, t: f64, source: &dyn ReferenceSource, jet_open: Option<bool>, drive: DriveMode) -> Result<Frame> {
+        // reference → IK
+        let r = source.sample(t);
+        let jr = self.reference.at(source, t)?;
+        let jet = jet_open.unwrap_or_else(|| self.s.lamp.as_ref().is_some_and(|l| l.is_below(&r.position)));
+        self.sample_targets(t, &r, jr, jet, drive)
+    }
+
+    /// The same sample with the work reference `r` and its joint form `jr` given (a
+    /// machine log's references, `sim::replay`), and the jet's state.
+    pub fn sample_targets(&mut self, t: f64, r: &ReferenceSample, jr: JointTargets, jet: bool, drive: DriveMode) -> Result<Frame> {
         let (model, s, dt_c) = (self.model, self.s, self.dt_c);
         // sensors → FK
         let out = self.session.outputs();
         let theta_meas = out.theta_encoder_rad;
         let fk = Vector3::from(out.platform_fk_m);
-        // reference → IK
-        let r = source.sample(t);
-        let jr = self.reference.at(source, t)?;
         // controller (+ feedforward) → voltage
         let rate = self.previous_reading.map_or([0.0; 3], |p| [0, 1, 2].map(|i| (theta_meas[i] - p[i]) / dt_c));
         self.previous_reading = Some(theta_meas);
@@ -179,12 +188,12 @@ impl<'a> ClosedLoop<'a> {
             encoders: out.encoders,
             drive: DriveReport {
                 voltage_v: out.motor.map(|m| m.voltage_v),
-                current_a: out.motor.map(|m| m.current_a),
+                current_a: out.current_measured_a,
                 current_limited: out.motor.map(|m| m.current_limited),
             },
             theta_rate_rad_s: rate,
             reference: compensated.as_ref().unwrap_or(&jr),
-            work_reference: &r,
+            work_reference: r,
             platform_fk_m: fk,
             model,
             known_payload_kg: s.payload_kg,
@@ -198,7 +207,6 @@ impl<'a> ClosedLoop<'a> {
                 }
             }
         }
-        let jet = jet_open.unwrap_or_else(|| s.lamp.as_ref().is_some_and(|l| l.is_below(&r.position)));
         let (dist_tau, dist_force) = disturbance::sample(&s.disturbances, t, jet);
         let drive = match drive {
             DriveMode::Servo => Drive::Voltage(voltage),
@@ -206,6 +214,7 @@ impl<'a> ClosedLoop<'a> {
                 voltage = v;
                 Drive::Voltage(v)
             }
+            DriveMode::Current(i) => Drive::Current(i),
             DriveMode::Off => {
                 let at = *self.braked_at.get_or_insert(out.theta_rad);
                 Drive::JointTorque(self.brake_torque(&at, &out.theta_rad, &rate))
@@ -220,13 +229,19 @@ impl<'a> ClosedLoop<'a> {
         Ok(Frame {
             t,
             reference: r.position.into(),
+            reference_velocity: r.velocity.into(),
+            reference_acceleration: r.acceleration.into(),
             fk_position: out.platform_fk_m,
             physics_position: out.platform_m,
             theta_ref: jr.theta,
+            theta_ref_rate: jr.rate,
+            theta_ref_acceleration: jr.acceleration,
             theta: theta_meas,
+            encoders: out.encoders,
+            jet,
             voltage: out.motor.map(|m| m.voltage_v),
             voltage_command: voltage,
-            current: out.motor.map(|m| m.current_a),
+            current: out.current_measured_a,
             joint_torque: out.motor.map(|m| m.joint_torque_nm),
             disturbance_torque: dist_tau,
             disturbance_force: dist_force.into(),

@@ -43,12 +43,22 @@ impl Signals {
 pub struct Frame {
     pub t: f64,
     pub reference: [f64; 3],
+    /// The work reference's velocity (m/s) and acceleration (m/s²).
+    pub reference_velocity: [f64; 3],
+    pub reference_acceleration: [f64; 3],
     /// FK of the encoder angles: the position the controller sees.
     pub fk_position: [f64; 3],
     /// The physics platform body: the twin's truth.
     pub physics_position: [f64; 3],
     pub theta_ref: [f64; 3],
+    /// The joint reference's rates (rad/s) and accelerations (rad/s²).
+    pub theta_ref_rate: [f64; 3],
+    pub theta_ref_acceleration: [f64; 3],
     pub theta: [f64; 3],
+    /// Every fitted encoder's reading (rad): what a drive logs.
+    pub encoders: crate::plant::EncoderReadings,
+    /// The nozzle valve at this sample.
+    pub jet: bool,
     /// The voltage the last physics step applied (after the drive's limits).
     pub voltage: [f64; 3],
     /// The controller's command at this sample, held until the next one: replaying it
@@ -90,5 +100,26 @@ impl Observer for Fanout<'_> {
 impl Observer for Vec<Frame> {
     fn observe(&mut self, _: &DeltaModel, _: &dyn DeltaPlant, frame: &Frame) {
         self.push(*frame);
+    }
+}
+
+impl Frame {
+    /// What a drive would log at this sample (`machine_log`): the encoders, the
+    /// currents, the voltage commanded, the references and the jet.
+    pub fn log_row(&self) -> crate::machine_log::LogRow {
+        use crate::signals::{JointTargets, ReferenceSample};
+        crate::machine_log::LogRow {
+            t_s: self.t,
+            encoders: self.encoders,
+            current_a: self.current,
+            voltage_v: self.voltage_command,
+            reference: JointTargets { theta: self.theta_ref, rate: self.theta_ref_rate, acceleration: self.theta_ref_acceleration },
+            work_reference: ReferenceSample {
+                position: self.reference.into(),
+                velocity: self.reference_velocity.into(),
+                acceleration: self.reference_acceleration.into(),
+            },
+            jet: self.jet,
+        }
     }
 }

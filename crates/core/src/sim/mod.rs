@@ -10,10 +10,12 @@ mod frame;
 mod machine;
 pub mod metrics;
 pub mod realtime;
+mod replay;
 mod runner;
 
 pub use cancel::{message as cancel_message, CancelToken};
 pub use closed_loop::{run, ClosedLoop, DriveMode, LoopFault, RunOutcome};
 pub use frame::{Fanout, Frame, Observer};
 pub use machine::{LinkPoses, Machine, MachineSettings, MachineState, MAX_LINKS};
+pub use replay::{replay, AxisParting, Parting, ReplayDrive, ReplayReport, ReplaySample};
 pub use runner::{check_plant, check_reachability, prepare, ControllerReport, Observers, Runner, ScenarioReport};

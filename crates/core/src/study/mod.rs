@@ -10,6 +10,7 @@ pub mod cost;
 pub mod distribution;
 pub mod drivetrain_validation;
 pub mod goals;
+pub mod identify;
 pub mod sampling;
 pub mod summary;
 pub mod sweep;

@@ -1,0 +1,172 @@
+//! `identify design`: the excitation experiment's coefficients (`signals::ExcitationSpec`)
+//! chosen by CMA-ES to make the mechanical regressor well conditioned, as Swevers et al.
+//! 1997 do: the objective is the condition number of the regressor of `rigid_body.rs`
+//! (columns scaled to unit norm), over one period of the series at the designed rates.
+//! A candidate that leaves the workspace, passes the share of the joints' speed limit or
+//! of the drives' peak torque that [`DesignLimits`] allows, or leaves a gear's torque on
+//! one side of its play, is refused by a penalty.
+
+use serde::Serialize;
+
+use super::least_squares::condition;
+use super::measurements::{ArmSignals, Measurements};
+use super::rigid_body;
+use crate::error::{Error, Result};
+use crate::kinematics::DeltaDynamics;
+use crate::model::DeltaModel;
+use crate::plant::{PlantSection, TruePlant};
+use crate::robot::JointKind;
+use crate::signals::{ExcitationSpec, JointReference, TrajectorySpec};
+
+/// What the experiment may ask of the machine.
+#[derive(Debug, Clone, Copy, Serialize)]
+pub struct DesignLimits {
+    /// Of each joint's URDF speed limit.
+    pub speed_share: f64,
+    /// Of each drive's peak joint torque (the current limit through the gear, or the
+    /// gearhead's intermittent rating, whichever is lower).
+    pub torque_share: f64,
+    /// Kept from the URDF's joint limits (rad).
+    pub joint_margin_rad: f64,
+}
+
+impl Default for DesignLimits {
+    fn default() -> Self {
+        // half the speed and 70 % of the torque leave the loop room to track
+        DesignLimits { speed_share: 0.5, torque_share: 0.7, joint_margin_rad: 0.05 }
+    }
+}
+
+/// Of the series, the least share each gear's torque must spend on either side of its
+/// play (on the nominal model's inverse dynamics): the backlash shows only in crossings.
+const MIN_REVERSED_SHARE: f64 = 0.15;
+
+#[derive(Debug, Clone, Serialize)]
+pub struct Design {
+    pub spec: ExcitationSpec,
+    /// The regressor's condition number, and the same of the start (all harmonics equal).
+    pub condition: f64,
+    pub start_condition: f64,
+    /// The peak joint speed (rad/s) and torque (N m) of the series.
+    pub peak_rate_rad_s: f64,
+    pub peak_torque_nm: f64,
+    pub evaluations: usize,
+}
+
+/// The series' shape: harmonics, base frequency, periods; its reversals.
+pub fn base_spec(harmonics: usize) -> ExcitationSpec {
+    ExcitationSpec {
+        base_frequency_hz: 0.5,
+        periods: 4,
+        sine_mm: vec![[0.0; 3]; harmonics],
+        cosine_mm: vec![[0.0; 3]; harmonics],
+        fade_s: 0.5,
+        reversal_mm: 10.0,
+        reversal_speed_mm_s: 5.0,
+        dwell_s: 0.5,
+    }
+}
+
+/// Coefficients from the optimizer's unit vector (mm, each harmonic's share falling as 1/l).
+fn with_coefficients(base: &ExcitationSpec, x: &[f64]) -> ExcitationSpec {
+    let mut spec = base.clone();
+    let h = spec.sine_mm.len();
+    for l in 0..h {
+        let scale = 60.0 / (l + 1) as f64;
+        for a in 0..3 {
+            spec.sine_mm[l][a] = scale * x[l * 6 + a];
+            spec.cosine_mm[l][a] = scale * x[l * 6 + 3 + a];
+        }
+    }
+    spec
+}
+
+/// What one candidate costs: its condition number, or a penalty past the limits; with
+/// the peak rate and torque.
+fn evaluate(model: &DeltaModel, payload_kg: f64, limits: &DesignLimits, spec: &ExcitationSpec) -> (f64, f64, f64) {
+    let period = 1.0 / spec.base_frequency_hz;
+    let traj = TrajectorySpec::Excitation(spec.clone());
+    let mut reference = JointReference::new(&model.kinematics);
+    let truth = TruePlant::nominal(model, payload_kg);
+    let rotors = [0, 1, 2].map(|i| truth.rotor_on_arm_kg_m2(i));
+    let dynamics = |dev: &PlantSection, extra: f64| {
+        let t = TruePlant::new(model, payload_kg + extra, dev);
+        DeltaDynamics::new(&t.kinematics, &t.masses, rotors, t.payload_kg)
+    };
+    let nominal = dynamics(&PlantSection::default(), 0.0);
+    let scaled = [0, 1, 2].map(|j| {
+        let mut dev = PlantSection::default();
+        dev.upper_arm_mass_scale.set_arm(j, 2.0);
+        dynamics(&dev, 0.0)
+    });
+    let heavier = dynamics(&PlantSection::default(), 1.0);
+    let mut arms: [ArmSignals; 3] = Default::default();
+    let (mut peak_rate, mut peak_torque, mut excess) = (0.0f64, 0.0f64, 0.0f64);
+    let mut negative = [0usize; 3];
+    let n = 200;
+    for k in 0..n {
+        // the second period: past the fade-in, all harmonics at full amplitude
+        let t = spec.fade_s.max(period) + period * k as f64 / n as f64;
+        let Ok(j) = reference.at(&traj, t) else { return (1e12, 0.0, 0.0) };
+        let Some(tau) = nominal.inverse(&j.theta, &j.rate, &j.acceleration) else { return (1e12, 0.0, 0.0) };
+        for i in 0..3 {
+            let joint = &model.mechanism.joints[model.geometry.arms[i].shoulder_joint];
+            let JointKind::Revolute { limits: l, .. } = &joint.kind else { continue };
+            let a = &model.mechanism.actuators[i];
+            let torque_limit = limits.torque_share * a.peak_joint_torque_nm();
+            let speed_limit = limits.speed_share * l.velocity_rad_s;
+            excess += (j.rate[i].abs() / speed_limit - 1.0).max(0.0) + (tau[i].abs() / torque_limit - 1.0).max(0.0);
+            excess += ((l.lower_rad + limits.joint_margin_rad - j.theta[i]).max(0.0)
+                + (j.theta[i] - l.upper_rad + limits.joint_margin_rad).max(0.0))
+                * 10.0;
+            negative[i] += usize::from(tau[i] < 0.0);
+            peak_rate = peak_rate.max(j.rate[i].abs());
+            peak_torque = peak_torque.max(tau[i].abs());
+            arms[i].theta.push(j.theta[i]);
+            arms[i].rate.push(j.rate[i]);
+            arms[i].acceleration.push(j.acceleration[i]);
+        }
+    }
+    // every gear's torque must reverse for its play to show
+    for n_neg in negative {
+        let share = n_neg as f64 / n as f64;
+        excess += (MIN_REVERSED_SHARE - share.min(1.0 - share)).max(0.0) * 10.0;
+    }
+    let m = Measurements { arms, arm_encoder: false, samples: n, dt_s: period / n as f64 };
+    let zeros = vec![[0.0; 3]; n];
+    let rows = rigid_body::rows(&m, &nominal, &scaled, &heavier, &zeros);
+    let friction = [0, 1, 2].map(|i| model.mechanism.joint_friction(model.geometry.arms[i].shoulder_joint));
+    let stribeck = [0, 1, 2].map(|i| friction[i].stribeck.map_or(0.02, |s| s.velocity_rad_s));
+    let c = condition(&rigid_body::regression(&rows, stribeck));
+    let cost = if excess > 0.0 { 1e6 * (1.0 + excess) } else { c.min(1e9) };
+    (cost, peak_rate, peak_torque)
+}
+
+/// The experiment for `model` with `harmonics` harmonics, searched with `budget`
+/// evaluations from `seed`.
+pub fn design(model: &DeltaModel, payload_kg: f64, harmonics: usize, limits: &DesignLimits, budget: usize, seed: u64) -> Result<Design> {
+    let base = base_spec(harmonics);
+    let dim = 6 * harmonics;
+    let start = vec![0.3; dim];
+    let start_condition = evaluate(model, payload_kg, limits, &with_coefficients(&base, &start)).0;
+    let objective = |x: &cmaes::DVector<f64>| -> f64 {
+        let x: Vec<f64> = x.iter().copied().collect();
+        evaluate(model, payload_kg, limits, &with_coefficients(&base, &x)).0
+    };
+    let mut state = cmaes::CMAESOptions::new(start, 0.3)
+        .seed(seed)
+        .max_function_evals(budget)
+        .build(objective)
+        .map_err(|e| Error::Input(format!("the optimizer refused its options: {e:?}")))?;
+    let result = state.run();
+    let best = result.overall_best.ok_or_else(|| Error::Runtime("the excitation search found no candidate".into()))?;
+    let x: Vec<f64> = best.point.iter().copied().collect();
+    let spec = with_coefficients(&base, &x);
+    let (condition, peak_rate_rad_s, peak_torque_nm) = evaluate(model, payload_kg, limits, &spec);
+    if condition >= 1e6 {
+        return Err(Error::Runtime(format!(
+            "no excitation within the limits was found in {budget} evaluations (best cost {condition:.3e}); raise the budget or the limits"
+        )));
+    }
+    Ok(Design { spec, condition, start_condition, peak_rate_rad_s, peak_torque_nm, evaluations: budget })
+}

@@ -1,0 +1,346 @@
+//! `identify`: what `[plant]` describes, estimated from machine logs, stage by stage:
+//!
+//! 1. the windings (`electrical.rs`): resistance and torque constant from the voltages;
+//! 2. the gears (`gear.rs`): stiffness and backlash from the two encoders;
+//! 3. the mechanism (`rigid_body.rs`): the upper arms' mass scales, the payload and the
+//!    shoulders' friction, with the Stribeck velocity by variable projection.
+//!
+//! Each stage hands the next what it found (the torque constant makes currents
+//! torques; the rotor's inertia makes the motor's torque the gear's). Every value comes
+//! with its standard error; pairs the data cannot tell apart are reported, and so are
+//! the keys no log of this kind can identify (docs/twin-your-machine.md).
+
+use serde::{Deserialize, Serialize};
+
+use super::least_squares::Fit;
+use super::measurements::{decay, Filtering, Measurements};
+use super::{electrical, gear, rigid_body};
+use crate::error::{Error, Result};
+use crate::kinematics::DeltaDynamics;
+use crate::machine_log::MachineLog;
+use crate::model::DeltaModel;
+use crate::plant::{PlantSection, TruePlant};
+
+/// One identified value, under its `[plant]` key.
+#[derive(Debug, Clone, Serialize)]
+pub struct Estimate {
+    pub key: String,
+    /// 1-based; None for a machine-wide value.
+    pub arm: Option<usize>,
+    pub value: f64,
+    pub std_error: f64,
+    /// Whether it went into the identified machine: an estimate these data leave too
+    /// uncertain, or outside what the key allows, is reported but kept nominal.
+    pub kept: bool,
+}
+
+/// A pair the data hardly tell apart.
+#[derive(Debug, Clone, Serialize)]
+pub struct Correlated {
+    pub a: String,
+    pub b: String,
+    pub correlation: f64,
+}
+
+#[derive(Debug, Clone, Serialize)]
+pub struct Identification {
+    /// The identified keys; the others at their nominal values.
+    #[serde(skip)]
+    pub plant: PlantSection,
+    pub estimates: Vec<Estimate>,
+    /// Pairs whose estimates correlate beyond ±0.9.
+    pub correlated: Vec<Correlated>,
+    /// Keys these logs cannot identify, and why.
+    pub not_identified: Vec<String>,
+    /// Each stage's residual RMS (its unit in the name) and its regressor's condition number.
+    pub residuals: Vec<(String, f64, f64)>,
+    pub samples: usize,
+}
+
+/// Above this, two estimates are reported as hard to tell apart.
+const CORRELATED: f64 = 0.9;
+
+/// An estimate whose standard error passes this share of its value is not identified
+/// by the data (it is reported, and the machine keeps the nominal value).
+const MAX_RELATIVE_ERROR: f64 = 0.25;
+
+/// Identifies the machine in `logs` on the model `model` with a known payload
+/// `known_payload_kg`.
+pub fn identify(model: &DeltaModel, known_payload_kg: f64, logs: &[MachineLog]) -> Result<Identification> {
+    let actuators = &model.mechanism.actuators;
+    let nominal_plant = TruePlant::nominal(model, known_payload_kg);
+    let mut measurements = Vec::new();
+    for log in logs {
+        let filtering = Filtering::default_for(log.header.sample_rate_hz);
+        let h = 1.0 / log.header.sample_rate_hz;
+        let decays = [0, 1, 2].map(|i| decay(h, actuators[i].motor.resistance_ohm, actuators[i].motor.inductance_h));
+        measurements.push(Measurements::of(log, filtering, decays)?);
+    }
+    let mut plant = PlantSection::default();
+    let mut estimates = Vec::new();
+    let mut residuals = Vec::new();
+    let mut not_identified = vec![
+        "platform_mass_scale: the platform and a payload on it are one point mass to the arms; the payload carries both".to_string(),
+        "unknown_payload_offset_mm: the parallelograms keep the platform level, so the joints never feel where on it a load sits"
+            .to_string(),
+        "rod_mass_scale: the rods' masses split between the elbows and the platform, where the arm scales and the payload take them"
+            .to_string(),
+        "gearhead_efficiency_scale: it scales the torque as the torque constant does; the voltages pin the constant, the rest goes to the masses"
+            .to_string(),
+    ];
+
+    // 1. the windings, over every log's samples
+    let merged = merge(&measurements);
+    let mut torque_constant = [0, 1, 2].map(|i| actuators[i].motor.torque_constant_nm_per_a);
+    for i in 0..3 {
+        match electrical::fit(&merged, actuators, i) {
+            Some(fit) => {
+                let m = &actuators[i].motor;
+                let (r, ke) = (fit.params[0], fit.params[1]);
+                torque_constant[i] = ke;
+                plant.winding_resistance_scale.set_arm(i, r / m.resistance_ohm);
+                plant.torque_constant_scale.set_arm(i, ke / m.torque_constant_nm_per_a);
+                estimates.push(estimate("winding_resistance_scale", i, r / m.resistance_ohm, fit.std_errors[0] / m.resistance_ohm));
+                estimates.push(estimate(
+                    "torque_constant_scale",
+                    i,
+                    ke / m.torque_constant_nm_per_a,
+                    fit.std_errors[1] / m.torque_constant_nm_per_a,
+                ));
+                residuals.push((format!("winding {} (V)", i + 1), fit.rms, fit.condition));
+            }
+            None if i == 0 => not_identified
+                .push("torque_constant_scale, winding_resistance_scale: the logs carry no voltages (voltage_v_1..3)".to_string()),
+            None => {}
+        }
+    }
+
+    // the torque each gear passes: the motor's less its rotor's
+    let tau_c: Vec<[f64; 3]> = (0..merged.samples)
+        .map(|k| {
+            [0, 1, 2].map(|i| {
+                let a = &actuators[i];
+                let motor = torque_constant[i] * a.gearhead.ratio * a.gearhead.efficiency * merged.arms[i].current[k];
+                let rotor =
+                    if a.gearhead.compliance.is_some() { a.reflected_inertia_kg_m2() * merged.arms[i].motor_acceleration[k] } else { 0.0 };
+                motor - rotor
+            })
+        })
+        .collect();
+    let per_arm_tau: [Vec<f64>; 3] = [0, 1, 2].map(|i| tau_c.iter().map(|t| t[i]).collect());
+
+    // 2. the gears
+    for i in 0..3 {
+        let Some(c) = actuators[i].gearhead.compliance else { continue };
+        match gear::fit(&merged, i, &per_arm_tau[i]) {
+            Ok(fit) => {
+                let (k, ka) = (fit.params[0], fit.params[1]);
+                let (sk, ska, rho) = (fit.std_errors[0], fit.std_errors[1], fit.correlation[(0, 1)]);
+                let backlash = 2.0 * ka / k;
+                // the delta method: b = 2 kα / k
+                let (db_dka, db_dk) = (2.0 / k, -2.0 * ka / (k * k));
+                let sb = (db_dka * db_dka * ska * ska + db_dk * db_dk * sk * sk + 2.0 * db_dka * db_dk * rho * sk * ska).max(0.0).sqrt();
+                plant.gear_stiffness_scale.set_arm(i, k / c.stiffness_nm_per_rad);
+                plant.backlash_scale.set_arm(i, backlash / c.backlash_rad);
+                estimates.push(estimate("gear_stiffness_scale", i, k / c.stiffness_nm_per_rad, sk / c.stiffness_nm_per_rad));
+                estimates.push(estimate("backlash_scale", i, backlash / c.backlash_rad, sb / c.backlash_rad));
+                residuals.push((format!("gear {} (N m)", i + 1), fit.rms, fit.condition));
+            }
+            Err(why) => not_identified.push(format!("backlash_scale, gear_stiffness_scale of arm {}: {why}", i + 1)),
+        }
+    }
+
+    // 3. the mechanism, on the arms' side of the gears
+    let rotors = [0, 1, 2].map(|i| nominal_plant.rotor_on_arm_kg_m2(i));
+    let dynamics = |dev: &PlantSection, payload: f64| {
+        let t = TruePlant::new(model, known_payload_kg + payload, dev);
+        DeltaDynamics::new(&t.kinematics, &t.masses, rotors, t.payload_kg)
+    };
+    let nominal = dynamics(&PlantSection::default(), 0.0);
+    let scaled = [0, 1, 2].map(|j| {
+        let mut dev = PlantSection::default();
+        dev.upper_arm_mass_scale.set_arm(j, 2.0);
+        dynamics(&dev, 0.0)
+    });
+    let heavier = dynamics(&PlantSection::default(), 1.0);
+    let rows = rigid_body::rows(&merged, &nominal, &scaled, &heavier, &tau_c);
+    let friction = [0, 1, 2].map(|i| model.mechanism.joint_friction(model.geometry.arms[i].shoulder_joint));
+    let start = [0, 1, 2].map(|i| friction[i].stribeck.map_or(0.02, |s| s.velocity_rad_s));
+    let (fit, stribeck) =
+        rigid_body::fit(&rows, start).ok_or_else(|| Error::Runtime("the logs hold too few moving samples to fit the mechanism".into()))?;
+    let stribeck_se = stribeck_errors(&rows, stribeck, &fit);
+    let p = &fit.params;
+    let se = &fit.std_errors;
+    for j in 0..3 {
+        plant.upper_arm_mass_scale.set_arm(j, 1.0 + p[j]);
+        estimates.push(estimate("upper_arm_mass_scale", j, 1.0 + p[j], se[j]));
+    }
+    plant.unknown_payload_kg = p[3].max(0.0);
+    estimates.push(Estimate { key: "unknown_payload_kg".into(), arm: None, value: p[3], std_error: se[3], kept: true });
+    for i in 0..3 {
+        let f = &friction[i];
+        let (fv, fc, dfs) = (p[4 + i], p[7 + i], p[10 + i]);
+        let coulomb = fc / f.coulomb_nm;
+        plant.viscous_damping_scale.set_arm(i, fv / f.viscous_nm_s_per_rad);
+        plant.coulomb_friction_scale.set_arm(i, coulomb);
+        estimates.push(estimate("viscous_damping_scale", i, fv / f.viscous_nm_s_per_rad, se[4 + i] / f.viscous_nm_s_per_rad));
+        estimates.push(estimate("coulomb_friction_scale", i, coulomb, se[7 + i] / f.coulomb_nm));
+        if let Some(s) = f.stribeck {
+            // the true static level is static_nm × coulomb scale × static scale
+            let fs = fc + dfs;
+            let static_scale = fs / (s.static_nm * coulomb);
+            let fs_se =
+                (se[7 + i].powi(2) + se[10 + i].powi(2) + 2.0 * fit.correlation[(7 + i, 10 + i)] * se[7 + i] * se[10 + i]).max(0.0).sqrt();
+            plant.static_friction_scale.set_arm(i, static_scale);
+            plant.stribeck_velocity_scale.set_arm(i, stribeck[i] / s.velocity_rad_s);
+            estimates.push(estimate("static_friction_scale", i, static_scale, fs_se / (s.static_nm * coulomb)));
+            estimates.push(estimate("stribeck_velocity_scale", i, stribeck[i] / s.velocity_rad_s, stribeck_se[i] / s.velocity_rad_s));
+        }
+    }
+    residuals.push(("mechanism (N m)".into(), fit.rms, fit.condition));
+    let names: Vec<String> = (1..=3)
+        .map(|j| format!("upper_arm_mass_scale[{j}]"))
+        .chain(["unknown_payload_kg".to_string()])
+        .chain(
+            ["viscous_damping_scale", "coulomb_friction_scale", "static_friction_scale"]
+                .iter()
+                .flat_map(|k| (1..=3).map(move |i| format!("{k}[{i}]"))),
+        )
+        .collect();
+    let correlated = correlated_pairs(&fit, &names);
+    screen(&mut plant, &mut estimates, &mut not_identified);
+    Ok(Identification { plant, estimates, correlated, not_identified, residuals, samples: merged.samples })
+}
+
+/// Keeps nominal what the data leave too uncertain or outside the key's range.
+fn screen(plant: &mut PlantSection, estimates: &mut [Estimate], not_identified: &mut Vec<String>) {
+    let mut table = match toml::Value::try_from(&*plant) {
+        Ok(toml::Value::Table(t)) => t,
+        _ => return,
+    };
+    for e in estimates.iter_mut() {
+        let payload = e.key == "unknown_payload_kg";
+        let uncertain = e.std_error > MAX_RELATIVE_ERROR * e.value.abs();
+        let outside = if payload { e.value < 0.0 } else { e.value <= 0.0 };
+        if !(uncertain || outside) {
+            continue;
+        }
+        e.kept = false;
+        let arm = e.arm.map_or(String::new(), |a| format!(" of arm {a}"));
+        let why = if outside { "is outside what the key allows" } else { "is more uncertain than a quarter of its value" };
+        not_identified.push(format!("{}{arm}: the estimate {:.4} ± {:.4} {why}; kept nominal", e.key, e.value, e.std_error));
+        let nominal = if payload { 0.0 } else { 1.0 };
+        match (e.arm, table.get_mut(&e.key)) {
+            (Some(a), Some(toml::Value::Array(v))) => v[a - 1] = toml::Value::Float(nominal),
+            (Some(a), Some(v)) => {
+                let shared = v.as_float().unwrap_or(nominal);
+                let mut all = vec![toml::Value::Float(shared); 3];
+                all[a - 1] = toml::Value::Float(nominal);
+                *v = toml::Value::Array(all);
+            }
+            (_, Some(v)) => *v = toml::Value::Float(nominal),
+            (_, None) => {}
+        }
+    }
+    if let Ok(p) = PlantSection::deserialize(toml::Value::Table(table)) {
+        *plant = p;
+    }
+}
+
+impl Identification {
+    /// The identified machine as a file a scenario loads (`machine = …`).
+    pub fn machine_file(&self) -> crate::config::MachineFile {
+        let all = match toml::Value::try_from(&self.plant) {
+            Ok(toml::Value::Table(t)) => t,
+            _ => toml::Table::new(),
+        };
+        let (mut plant, mut errors) = (toml::Table::new(), toml::Table::new());
+        for e in self.estimates.iter().filter(|e| e.kept) {
+            if let Some(v) = all.get(&e.key) {
+                plant.insert(e.key.clone(), v.clone());
+            }
+            let se = errors.entry(e.key.clone()).or_insert_with(|| match e.arm {
+                Some(_) => toml::Value::Array(vec![toml::Value::Float(f64::NAN); 3]),
+                None => toml::Value::Float(f64::NAN),
+            });
+            match (e.arm, se) {
+                (Some(a), toml::Value::Array(v)) => v[a - 1] = toml::Value::Float(e.std_error),
+                (_, v) => *v = toml::Value::Float(e.std_error),
+            }
+        }
+        crate::config::MachineFile { plant, standard_errors: errors }
+    }
+}
+
+fn estimate(key: &str, arm: usize, value: f64, std_error: f64) -> Estimate {
+    Estimate { key: key.into(), arm: Some(arm + 1), value, std_error, kept: true }
+}
+
+fn correlated_pairs(fit: &Fit, names: &[String]) -> Vec<Correlated> {
+    let mut out = Vec::new();
+    for a in 0..names.len() {
+        for b in a + 1..names.len() {
+            let r = fit.correlation[(a, b)];
+            if r.abs() > CORRELATED {
+                out.push(Correlated { a: names[a].clone(), b: names[b].clone(), correlation: r });
+            }
+        }
+    }
+    out
+}
+
+/// Each Stribeck velocity's standard error from the residual's curvature along it:
+/// var(ω) ≈ 2 σ̂² / (∂² RSS / ∂ω²) (the Gauss–Newton approximation of the profile).
+fn stribeck_errors(rows: &[rigid_body::Row], at: [f64; 3], fit: &Fit) -> [f64; 3] {
+    let n = fit.rows as f64;
+    let sigma2 = fit.rms * fit.rms * n / (n - rigid_body::COLUMNS as f64 - 3.0);
+    let rss = |s: [f64; 3]| rigid_body::fit_at(rows, s).map_or(f64::NAN, |f| f.rms * f.rms * n);
+    let centre = rss(at);
+    [0, 1, 2].map(|i| {
+        let h = at[i] * 0.05;
+        let mut up = at;
+        up[i] += h;
+        let mut down = at;
+        down[i] -= h;
+        let curvature = (rss(up) - 2.0 * centre + rss(down)) / (h * h);
+        if curvature > 0.0 {
+            (2.0 * sigma2 / curvature).sqrt()
+        } else {
+            f64::INFINITY
+        }
+    })
+}
+
+/// Every log's samples end to end (the regressions treat them as one data set).
+fn merge(all: &[Measurements]) -> Measurements {
+    let mut out = all[0].clone();
+    for m in &all[1..] {
+        for i in 0..3 {
+            let (o, s) = (&mut out.arms[i], &m.arms[i]);
+            for (to, from) in [
+                (&mut o.theta, &s.theta),
+                (&mut o.rate, &s.rate),
+                (&mut o.acceleration, &s.acceleration),
+                (&mut o.motor_theta, &s.motor_theta),
+                (&mut o.motor_rate, &s.motor_rate),
+                (&mut o.motor_acceleration, &s.motor_acceleration),
+                (&mut o.current, &s.current),
+            ] {
+                to.extend_from_slice(from);
+            }
+            match (&mut o.electrical, &s.electrical) {
+                (Some(oe), Some(se)) => {
+                    oe.voltage.extend_from_slice(&se.voltage);
+                    oe.driven_current.extend_from_slice(&se.driven_current);
+                    oe.speed.extend_from_slice(&se.speed);
+                    oe.raw_voltage.extend_from_slice(&se.raw_voltage);
+                    oe.raw_current.extend_from_slice(&se.raw_current);
+                }
+                (oe, _) => *oe = None,
+            }
+        }
+        out.arm_encoder &= m.arm_encoder;
+        out.samples += m.samples;
+    }
+    out
+}

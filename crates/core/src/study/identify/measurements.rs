@@ -1,0 +1,129 @@
+//! A log made ready for the regressions: per arm, the arm's and the motor side's
+//! angle, rate and acceleration, the current and (where logged) the electrical
+//! equation's terms, all filtered alike by the zero-phase low-pass and then decimated to
+//! a few samples per cutoff period, so that the residuals are close to white and the
+//! standard errors mean what they say (Gautier 1997's "parallel decimation").
+
+use super::filter::{derivative, ZeroPhaseLowPass};
+use crate::error::Result;
+use crate::machine_log::{columns, MachineLog};
+use crate::plant::EncoderLocation;
+
+/// One arm's filtered signals at the kept samples.
+#[derive(Debug, Clone, Default)]
+pub struct ArmSignals {
+    pub theta: Vec<f64>,
+    pub rate: Vec<f64>,
+    pub acceleration: Vec<f64>,
+    /// The motor side at the output (θ convention), from the motor encoder.
+    pub motor_theta: Vec<f64>,
+    pub motor_rate: Vec<f64>,
+    pub motor_acceleration: Vec<f64>,
+    pub current: Vec<f64>,
+    /// The electrical equation's terms where the log has voltages: the voltage held
+    /// over the sample, the current it drives, and the motor speed (at the output).
+    pub electrical: Option<Electrical>,
+}
+
+#[derive(Debug, Clone, Default)]
+pub struct Electrical {
+    pub voltage: Vec<f64>,
+    /// The sample's current in the interval's exact solution: (i₊ − a i) / (1 − a).
+    pub driven_current: Vec<f64>,
+    /// The motor speed at the output at the interval's end, which the current has
+    /// followed (its time constant L/R is a fraction of a sample).
+    pub speed: Vec<f64>,
+    /// The raw samples, to leave out saturated ones.
+    pub raw_voltage: Vec<f64>,
+    pub raw_current: Vec<f64>,
+}
+
+#[derive(Debug, Clone)]
+pub struct Measurements {
+    pub arms: [ArmSignals; 3],
+    /// Whether the arm encoder was logged (the gear's twist is then measured).
+    pub arm_encoder: bool,
+    pub samples: usize,
+    /// The kept samples' spacing (s).
+    pub dt_s: f64,
+}
+
+/// How the signals are filtered.
+#[derive(Debug, Clone, Copy)]
+pub struct Filtering {
+    pub cutoff_hz: f64,
+    /// Keep every `decimate`-th sample.
+    pub decimate: usize,
+}
+
+impl Filtering {
+    /// 40 Hz: above the excitation's highest harmonic and the gear's 28 Hz ring (which
+    /// the gear's stage must see whole: at 20 Hz its stiffness came out 5 % low, at 40 and
+    /// 80 Hz within 1.6 %); decimated to 2.5 samples per cutoff period.
+    pub fn default_for(sample_hz: f64) -> Self {
+        let cutoff_hz = 40.0f64.min(sample_hz / 5.0);
+        Filtering { cutoff_hz, decimate: (sample_hz / (2.5 * cutoff_hz)).floor().max(1.0) as usize }
+    }
+}
+
+/// The current's decay over one sample, e^(−h R / L), for arm i's winding.
+pub fn decay(h: f64, resistance_ohm: f64, inductance_h: f64) -> f64 {
+    (-h * resistance_ohm / inductance_h).exp()
+}
+
+impl Measurements {
+    /// `decays[i]`: the current's decay over a sample for arm i (the electrical terms
+    /// need it); the first and last `edge` samples are dropped (the filters' ends).
+    pub fn of(log: &MachineLog, filtering: Filtering, decays: [f64; 3]) -> Result<Self> {
+        let motor = log.encoder(EncoderLocation::Motor).ok_or_else(|| {
+            log.lacks(&columns::axes(columns::MOTOR_COUNTS)[0], "identification needs the motor encoder (the gear's input side)")
+        })?;
+        let current = log
+            .current_a
+            .as_ref()
+            .ok_or_else(|| log.lacks(&columns::axes(columns::CURRENT)[0], "identification needs the drives' currents (the torques)"))?;
+        let arm = log.encoder(EncoderLocation::Arm);
+        let dt = 1.0 / log.header.sample_rate_hz;
+        let filter = ZeroPhaseLowPass::new(filtering.cutoff_hz, log.header.sample_rate_hz);
+        let n = log.len();
+        let edge = ((log.header.sample_rate_hz / filtering.cutoff_hz) * 2.0).ceil() as usize;
+        let kept: Vec<usize> = (edge..n.saturating_sub(edge)).step_by(filtering.decimate).collect();
+        let pick = |v: &[f64]| kept.iter().map(|k| v[*k]).collect::<Vec<f64>>();
+        let arms = [0, 1, 2].map(|i| {
+            let m: Vec<f64> = filter.apply(&motor.iter().map(|s| s[i]).collect::<Vec<_>>());
+            let a: Vec<f64> = match arm {
+                Some(arm) => filter.apply(&arm.iter().map(|s| s[i]).collect::<Vec<_>>()),
+                None => m.clone(),
+            };
+            let (m_rate, a_rate) = (derivative(&m, dt), derivative(&a, dt));
+            let raw_current: Vec<f64> = current.iter().map(|s| s[i]).collect();
+            // a sample's current ends the interval before it, and the torque over the
+            // interval after it follows the next sample's: the torque at a sample is the mean
+            let torque_current: Vec<f64> = (0..n).map(|k| 0.5 * (raw_current[k] + raw_current[(k + 1).min(n - 1)])).collect();
+            let electrical = log.voltage_v.as_ref().map(|v| {
+                let raw_voltage: Vec<f64> = v.iter().map(|s| s[i]).collect();
+                let d = decays[i];
+                let driven: Vec<f64> = (0..n).map(|k| (raw_current[(k + 1).min(n - 1)] - d * raw_current[k]) / (1.0 - d)).collect();
+                let next_speed: Vec<f64> = (0..n).map(|k| m_rate[(k + 1).min(n - 1)]).collect();
+                Electrical {
+                    voltage: pick(&filter.apply(&raw_voltage)),
+                    driven_current: pick(&filter.apply(&driven)),
+                    speed: pick(&next_speed),
+                    raw_voltage: pick(&raw_voltage),
+                    raw_current: pick(&raw_current),
+                }
+            });
+            ArmSignals {
+                theta: pick(&a),
+                acceleration: pick(&derivative(&a_rate, dt)),
+                rate: pick(&a_rate),
+                motor_theta: pick(&m),
+                motor_acceleration: pick(&derivative(&m_rate, dt)),
+                motor_rate: pick(&m_rate),
+                current: pick(&filter.apply(&torque_current)),
+                electrical,
+            }
+        });
+        Ok(Measurements { arms, arm_encoder: arm.is_some(), samples: kept.len(), dt_s: dt * filtering.decimate as f64 })
+    }
+}

@@ -1,0 +1,19 @@
+//! Identification of a machine's dynamics from its logs, and the experiment that
+//! makes them informative: `design` (an excitation trajectory whose regressor is well
+//! conditioned) and `identify` (least squares stage by stage, with standard errors,
+//! correlations and what the data cannot tell apart). docs/twin-your-machine.md walks
+//! through it.
+
+mod design;
+mod electrical;
+mod filter;
+mod gear;
+mod identification;
+mod least_squares;
+mod measurements;
+mod rigid_body;
+
+pub use design::{design, Design, DesignLimits};
+pub use filter::ZeroPhaseLowPass;
+pub use identification::{identify, Correlated, Estimate, Identification};
+pub use least_squares::{condition, solve, Fit, Rows};

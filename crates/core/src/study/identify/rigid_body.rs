@@ -1,0 +1,116 @@
+//! The mechanism's masses and the shoulders' friction, by linear least squares on the
+//! closed-form dynamics (`kinematics/dynamics.rs`, Codourey's model), whose torques are
+//! affine in each upper arm's mass scale and in the payload: each column is the
+//! difference of two inverse dynamics at the measured state, which is exact for an
+//! affine term. Friction is the steady-sliding LuGre curve,
+//! F_v θ̇ + F_c sgn θ̇ + (F_s − F_c) e^(−(θ̇/ω_s)²) sgn θ̇,
+//! linear in F_v, F_c and F_s − F_c for a given Stribeck velocity ω_s; ω_s is then
+//! chosen per arm by variable projection (G. H. Golub and V. Pereyra, "The
+//! differentiation of pseudo-inverses and nonlinear least squares problems whose
+//! variables separate", SIAM J. Numer. Anal. 10(2), 1973): the linear parameters are
+//! solved for at each ω_s, and ω_s minimizes what they leave.
+//!
+//! Columns: Δs₁..₃ (upper-arm mass scale − 1), m_L (payload, kg), F_v₁..₃, F_c₁..₃,
+//! (F_s − F_c)₁..₃. Samples of an arm slower than [`SLIDING_RAD_S`] are left out of its
+//! row: there the bristles stick and the sliding curve does not hold.
+
+use super::least_squares::{solve, Fit, Rows};
+use super::measurements::Measurements;
+use crate::kinematics::DeltaDynamics;
+
+/// An arm must turn at least this fast for its friction to be the sliding curve (rad/s),
+/// and be at least this far in time from reversing at its present deceleration (s): a
+/// fast reversal crosses the bristles' presliding in a millisecond, where the friction
+/// lags the sliding curve (LuGre's ż ≠ 0) while the acceleration peaks, which would
+/// leak into the inertias.
+pub const SLIDING_RAD_S: f64 = 2e-3;
+pub const REVERSAL_S: f64 = 0.02;
+
+pub const COLUMNS: usize = 13;
+
+/// One arm's equation at one sample, without its Stribeck column.
+#[derive(Debug, Clone)]
+pub struct Row {
+    arm: usize,
+    rate: f64,
+    columns: [f64; COLUMNS],
+    target: f64,
+}
+
+/// The rows from one log: `nominal` is the dynamics at unit scales with the known
+/// payload, `scaled[j]` with arm j's mass doubled, `heavier` with 1 kg more on the
+/// platform; `tau` the torque each arm's gear passed, per sample.
+pub fn rows(m: &Measurements, nominal: &DeltaDynamics, scaled: &[DeltaDynamics; 3], heavier: &DeltaDynamics, tau: &[[f64; 3]]) -> Vec<Row> {
+    let mut out = Vec::new();
+    for (k, tau) in tau.iter().enumerate().take(m.samples) {
+        let theta = [0, 1, 2].map(|i| m.arms[i].theta[k]);
+        let rate = [0, 1, 2].map(|i| m.arms[i].rate[k]);
+        let acc = [0, 1, 2].map(|i| m.arms[i].acceleration[k]);
+        let Some(base) = nominal.inverse(&theta, &rate, &acc) else { continue };
+        let Some(per_arm) = scaled.iter().map(|d| d.inverse(&theta, &rate, &acc)).collect::<Option<Vec<_>>>() else { continue };
+        let Some(payload) = heavier.inverse(&theta, &rate, &acc) else { continue };
+        for i in 0..3 {
+            if rate[i].abs() < SLIDING_RAD_S.max(REVERSAL_S * acc[i].abs()) {
+                continue;
+            }
+            let mut c = [0.0; COLUMNS];
+            for (j, arm) in per_arm.iter().enumerate() {
+                c[j] = arm[i] - base[i];
+            }
+            c[3] = payload[i] - base[i];
+            c[4 + i] = rate[i];
+            c[7 + i] = rate[i].signum();
+            out.push(Row { arm: i, rate: rate[i], columns: c, target: tau[i] - base[i] });
+        }
+    }
+    out
+}
+
+/// The regression at Stribeck velocities `stribeck` (rad/s, per arm).
+pub fn regression(rows: &[Row], stribeck: [f64; 3]) -> Rows {
+    let mut r = Rows::new(COLUMNS);
+    for row in rows {
+        let mut c = row.columns;
+        c[10 + row.arm] = (-(row.rate / stribeck[row.arm]).powi(2)).exp() * row.rate.signum();
+        r.push(&c, row.target);
+    }
+    r
+}
+
+/// The fit at Stribeck velocities `stribeck` (rad/s, per arm).
+pub fn fit_at(rows: &[Row], stribeck: [f64; 3]) -> Option<Fit> {
+    solve(&regression(rows, stribeck))
+}
+
+/// The Stribeck velocities that leave the least residual, each searched on a log scale
+/// within a decade either side of `start` (golden section, arm by arm, twice round).
+pub fn fit(rows: &[Row], start: [f64; 3]) -> Option<(Fit, [f64; 3])> {
+    let mut best = start;
+    let cost = |s: [f64; 3]| fit_at(rows, s).map_or(f64::INFINITY, |f| f.rms);
+    let golden = (5f64.sqrt() - 1.0) / 2.0;
+    for _ in 0..2 {
+        for i in 0..3 {
+            let at = |x: f64, b: [f64; 3]| {
+                let mut s = b;
+                s[i] = x.exp();
+                cost(s)
+            };
+            let (mut lo, mut hi) = ((start[i] / 10.0).ln(), (start[i] * 10.0).ln());
+            let (mut x1, mut x2) = (hi - golden * (hi - lo), lo + golden * (hi - lo));
+            let (mut f1, mut f2) = (at(x1, best), at(x2, best));
+            for _ in 0..40 {
+                if f1 < f2 {
+                    (hi, x2, f2) = (x2, x1, f1);
+                    x1 = hi - golden * (hi - lo);
+                    f1 = at(x1, best);
+                } else {
+                    (lo, x1, f1) = (x1, x2, f2);
+                    x2 = lo + golden * (hi - lo);
+                    f2 = at(x2, best);
+                }
+            }
+            best[i] = ((lo + hi) / 2.0).exp();
+        }
+    }
+    fit_at(rows, best).map(|f| (f, best))
+}

@@ -1,0 +1,204 @@
+//! `delta-twin identify`: the twin of one machine.
+//!
+//! - `identify design SCENARIO --out FILE`: an excitation experiment as a scenario the
+//!   machine (or the twin) runs and logs (`run --log`);
+//! - `identify LOG… --scenario FILE --out machine.toml`: the `[plant]` keys the logs
+//!   identify, with standard errors, correlations and what they cannot tell apart; the
+//!   file is a machine a scenario loads (`machine = "machine.toml"`). `--validate LOG`
+//!   replays a held-out log on the nominal and the identified twin.
+//!
+//! The work is in `study/identify`.
+
+use std::path::{Path, PathBuf};
+
+use crate::cli::print_json;
+use crate::outputs::atomic::write_bytes;
+use delta_twin_core::config::Scenario;
+use delta_twin_core::machine_log::MachineLog;
+use delta_twin_core::plant::EncoderLocation;
+use delta_twin_core::signals::TrajectorySpec;
+use delta_twin_core::sim::{prepare, replay, Frame, Observer, ReplayDrive};
+use delta_twin_core::study::identify::{design, identify, DesignLimits, Identification};
+use delta_twin_core::{DeltaModel, Error, Result};
+
+#[derive(Debug, clap::Args)]
+#[command(args_conflicts_with_subcommands = true)]
+pub struct IdentifyArgs {
+    #[command(subcommand)]
+    pub command: Option<IdentifyCommand>,
+    /// The machine's logs (docs/twin-your-machine.md), from the designed experiment.
+    pub logs: Vec<PathBuf>,
+    /// The twin's scenario: the model, the known payload, the controller.
+    #[arg(long, value_name = "FILE")]
+    pub scenario: Option<PathBuf>,
+    /// A sidecar with the logs' header and column mapping (a drive's own export).
+    #[arg(long, value_name = "FILE.toml")]
+    pub map: Option<PathBuf>,
+    /// Write the identified machine (default: out/identify/machine.toml).
+    #[arg(long, value_name = "FILE.toml")]
+    pub out: Option<PathBuf>,
+    /// A held-out log to validate on: replayed on the nominal and the identified twin.
+    #[arg(long, value_name = "LOG.csv")]
+    pub validate: Option<PathBuf>,
+    #[arg(long)]
+    pub json: bool,
+}
+
+#[derive(Debug, clap::Subcommand)]
+pub enum IdentifyCommand {
+    /// Design the excitation experiment (Swevers et al. 1997) for a scenario's machine.
+    Design {
+        /// The scenario the experiment starts from (model, payload, controller, sensors).
+        scenario: PathBuf,
+        /// Where to write the experiment's scenario (default: out/identify/excitation.toml).
+        #[arg(long, value_name = "FILE.toml")]
+        out: Option<PathBuf>,
+        /// Harmonics of the Fourier series.
+        #[arg(long, default_value_t = 5)]
+        harmonics: usize,
+        /// Evaluations of the search.
+        #[arg(long, default_value_t = 1500)]
+        budget: usize,
+        #[arg(long, default_value_t = 1)]
+        seed: u64,
+        #[arg(long)]
+        json: bool,
+    },
+}
+
+pub fn run(args: IdentifyArgs) -> Result<()> {
+    if let Some(IdentifyCommand::Design { scenario, out, harmonics, budget, seed, json }) = args.command {
+        return run_design(&scenario, out, harmonics, budget, seed, json);
+    }
+    let scenario_path = args.scenario.clone().ok_or_else(|| Error::Input("identify needs --scenario FILE (the twin's model)".into()))?;
+    if args.logs.is_empty() {
+        return Err(Error::Input("identify needs at least one machine log (or `identify design SCENARIO`)".into()));
+    }
+    let mut scenario = Scenario::load_with(&scenario_path, crate::cli::registry())?;
+    let model = prepare(&mut scenario)?;
+    let logs = args.logs.iter().map(|l| MachineLog::load(l, args.map.as_deref())).collect::<Result<Vec<_>>>()?;
+    for log in &logs {
+        // the experiment the scenario describes is what the log must cover
+        if matches!(scenario.trajectory, TrajectorySpec::Excitation(_)) {
+            log.check_covers(scenario.duration_s, &format!("the experiment of {}", scenario_path.display()))?;
+        }
+    }
+    let started = std::time::Instant::now();
+    let found = identify(&model, scenario.payload_kg, &logs)?;
+    let identify_s = started.elapsed().as_secs_f64();
+    let out = args.out.clone().unwrap_or_else(|| PathBuf::from("out/identify/machine.toml"));
+    let sources: Vec<String> = args.logs.iter().map(|l| l.display().to_string()).collect();
+    let file = found.machine_file();
+    let header = format!(
+        "# Identified by `delta-twin identify {} --scenario {}`.\n\
+         # A scenario takes this machine as its true plant with machine = \"<this file>\".\n",
+        sources.join(" "),
+        scenario_path.display()
+    );
+    write_bytes(&out, file.to_toml(&header).as_bytes())?;
+    let validation = match &args.validate {
+        Some(v) => Some(validate(&scenario, &out, v, args.map.as_deref())?),
+        None => None,
+    };
+    if args.json {
+        print_json(&serde_json::json!({ "identification": found, "identify_s": identify_s, "out": out, "validation": validation }));
+    } else {
+        print_identification(&found, identify_s);
+        if let Some(v) = &validation {
+            println!(
+                "validation on {}: free-run RMS (motor encoder, mean of the axes) nominal {:.5}°, identified {:.5}° ({:.1}× smaller)",
+                v.log,
+                v.nominal_rms_deg,
+                v.identified_rms_deg,
+                v.nominal_rms_deg / v.identified_rms_deg
+            );
+        }
+        println!("wrote {}", out.display());
+    }
+    Ok(())
+}
+
+#[derive(Debug, serde::Serialize)]
+pub struct Validation {
+    pub log: String,
+    pub nominal_rms_deg: f64,
+    pub identified_rms_deg: f64,
+}
+
+struct Nothing;
+
+impl Observer for Nothing {
+    fn observe(&mut self, _: &DeltaModel, _: &dyn delta_twin_core::plant::DeltaPlant, _: &Frame) {}
+}
+
+/// The held-out log replayed (closed loop, free run) on the scenario's nominal plant and
+/// on the identified machine: the mean over the axes of the motor encoder's RMS parting.
+pub fn validate(scenario: &Scenario, machine: &Path, log_path: &Path, map: Option<&Path>) -> Result<Validation> {
+    let log = MachineLog::load(log_path, map)?;
+    let rms = |s: &Scenario| -> Result<f64> {
+        let mut s = s.clone();
+        let model = prepare(&mut s)?;
+        let r = replay(&model, &s, &log, ReplayDrive::Reference, &mut Nothing)?;
+        let p = r
+            .partings
+            .iter()
+            .find(|p| p.quantity.starts_with("motor"))
+            .ok_or_else(|| log.lacks("motor_counts_1", "validation compares the motor encoders"))?;
+        Ok(p.axes.iter().map(|a| a.rms).sum::<f64>() / 3.0)
+    };
+    let mut nominal = scenario.clone();
+    nominal.machine = None;
+    nominal.plant = delta_twin_core::plant::PlantSection::default();
+    nominal.sensors.encoders = vec![EncoderLocation::Motor];
+    let mut identified = nominal.clone();
+    identified.machine = Some(std::fs::canonicalize(machine).unwrap_or_else(|_| machine.to_path_buf()));
+    identified.apply_machine()?;
+    Ok(Validation { log: log_path.display().to_string(), nominal_rms_deg: rms(&nominal)?, identified_rms_deg: rms(&identified)? })
+}
+
+fn print_identification(f: &Identification, seconds: f64) {
+    println!("identified from {} samples in {seconds:.1} s", f.samples);
+    println!("{:<28}{:>6}{:>14}{:>14}", "key", "arm", "value", "std error");
+    for e in &f.estimates {
+        let arm = e.arm.map_or("-".to_string(), |a| a.to_string());
+        println!("{:<28}{:>6}{:>14.5}{:>14.5}", e.key, arm, e.value, e.std_error);
+    }
+    for (stage, rms, condition) in &f.residuals {
+        println!("residual {stage}: rms {rms:.5}, condition {condition:.1}");
+    }
+    for c in &f.correlated {
+        println!("hard to tell apart: {} and {} (correlation {:.3})", c.a, c.b, c.correlation);
+    }
+    for n in &f.not_identified {
+        println!("not identified: {n}");
+    }
+}
+
+fn run_design(scenario_path: &Path, out: Option<PathBuf>, harmonics: usize, budget: usize, seed: u64, json: bool) -> Result<()> {
+    let mut scenario = Scenario::load_with(scenario_path, crate::cli::registry())?;
+    let model = prepare(&mut scenario)?;
+    if !(1..=10).contains(&harmonics) {
+        return Err(Error::Input(format!("--harmonics {harmonics}: give 1 to 10")));
+    }
+    let d = design(&model, scenario.payload_kg, harmonics, &DesignLimits::default(), budget, seed)?;
+    let out = out.unwrap_or_else(|| PathBuf::from("out/identify/excitation.toml"));
+    let text = delta_twin_core::config::excitation_scenario(scenario_path, &d.spec)?;
+    write_bytes(&out, text.as_bytes())?;
+    if json {
+        print_json(&serde_json::json!({ "design": d, "out": out, "duration_s": d.spec.duration_s() }));
+    } else {
+        println!(
+            "excitation: {} harmonics of {} Hz over {} periods, then reversals; {:.1} s in all",
+            harmonics,
+            d.spec.base_frequency_hz,
+            d.spec.periods,
+            d.spec.duration_s()
+        );
+        println!(
+            "regressor condition number {:.1} (start {:.1}), peak joint speed {:.3} rad/s, peak torque {:.2} N m",
+            d.condition, d.start_condition, d.peak_rate_rad_s, d.peak_torque_nm
+        );
+        println!("wrote {}: run it with `delta-twin run {} --log LOG.csv`, or on the machine", out.display(), out.display());
+    }
+    Ok(())
+}

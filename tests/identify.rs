@@ -1,0 +1,150 @@
+//! The twin of one machine: a designed excitation run on a hidden-parameter plant,
+//! logged with noise, identifies that plant; the identified twin then follows a held-out
+//! log far closer than the nominal one.
+
+mod common;
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+fn bin() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_delta-twin"))
+}
+
+fn ok(cmd: &mut Command) -> String {
+    let out = cmd.output().unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    String::from_utf8(out.stdout).unwrap()
+}
+
+/// The hidden machine: every identifiable key off nominal.
+const HIDDEN: &str = "
+[plant]
+upper_arm_mass_scale = [1.08, 0.94, 1.05]
+unknown_payload_kg = 0.4
+coulomb_friction_scale = [1.3, 0.8, 1.1]
+viscous_damping_scale = [1.2, 0.85, 1.1]
+static_friction_scale = [1.1, 0.95, 1.05]
+stribeck_velocity_scale = [1.2, 0.9, 1.1]
+backlash_scale = [1.1, 0.9, 1.2]
+gear_stiffness_scale = [0.9, 1.1, 1.05]
+torque_constant_scale = [0.95, 1.04, 0.98]
+winding_resistance_scale = [1.1, 1.15, 1.05]
+";
+
+/// `scenario`'s text on the analytic engine (the model identification assumes), with the
+/// drives' current measured to 1 % of their 30 A full scale and both encoders logged.
+fn on_the_machine(text: &str) -> String {
+    let text = text.replacen("[physics]\n", "[physics]\nengine = \"analytic\"\n", 1);
+    let sensors = match text.contains("encoders = ") {
+        true => "current_noise_a = 0.3\n",
+        false => "current_noise_a = 0.3\nencoders = [\"motor\", \"arm\"]\n",
+    };
+    match text.contains("[sensors]\n") {
+        true => text.replacen("[sensors]\n", &format!("[sensors]\n{sensors}"), 1),
+        false => format!("{text}\n[sensors]\n{sensors}"),
+    }
+}
+
+fn value(report: &serde_json::Value, key: &str, arm: Option<usize>) -> (f64, f64) {
+    let e = report["identification"]["estimates"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|e| e["key"] == key && e["arm"].as_u64().map(|a| a as usize) == arm)
+        .unwrap_or_else(|| panic!("{key} {arm:?} not identified"));
+    (e["value"].as_f64().unwrap(), e["std_error"].as_f64().unwrap())
+}
+
+#[test]
+fn a_hidden_machine_is_identified_and_its_twin_follows_a_held_out_log() {
+    let d = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("identify");
+    std::fs::create_dir_all(&d).unwrap();
+    // the experiment, designed on the nominal model
+    let exc = d.join("excitation.toml");
+    let design: serde_json::Value = serde_json::from_str(&ok(bin()
+        .args(["identify", "design"])
+        .arg(common::root().join("scenarios/paper_step.toml"))
+        .arg("--out")
+        .arg(&exc)
+        .args(["--budget", "800", "--json"])))
+    .unwrap();
+    let (cond, start) = (design["design"]["condition"].as_f64().unwrap(), design["design"]["start_condition"].as_f64().unwrap());
+    assert!(cond < start / 2.0, "the search conditions the regressor: {cond} from {start}");
+    // within half the URDF's 8.5 rad/s, and 70 % of the drives' peak torque (22.5 N m)
+    assert!(design["design"]["peak_rate_rad_s"].as_f64().unwrap() <= 0.5 * 8.5 + 1e-9);
+    assert!(design["design"]["peak_torque_nm"].as_f64().unwrap() <= 0.7 * 22.5 + 1e-9);
+
+    // run on the hidden machine, logged
+    let exc_text = on_the_machine(&std::fs::read_to_string(&exc).unwrap());
+    let twin = d.join("excitation_twin.toml");
+    std::fs::write(&twin, &exc_text).unwrap();
+    let hidden = d.join("hidden.toml");
+    std::fs::write(&hidden, format!("{exc_text}{HIDDEN}")).unwrap();
+    let log = d.join("excitation.csv");
+    ok(bin().arg("run").arg(&hidden).arg("--log").arg(&log));
+
+    // a held-out log: the cleaning pass (without its jet, which the twin's scenario lacks)
+    let pass = std::fs::read_to_string(common::root().join("scenarios/cleaning_pass.toml")).unwrap();
+    let pass = pass[..pass.find("[[disturbances]]").unwrap()].to_string() + &pass[pass.find("[outputs]").unwrap()..];
+    let pass = pass.replace("compare = [\"pid\", \"fuzzy_pid\"]", "compare = [\"pid\"]");
+    let pass = format!("model = \"{}\"\n{}{HIDDEN}", common::root().join("models/delta.urdf").display(), on_the_machine(&pass));
+    let held = d.join("held_out.toml");
+    std::fs::write(&held, pass).unwrap();
+    let held_log = d.join("held_out.csv");
+    ok(bin().arg("run").arg(&held).arg("--log").arg(&held_log));
+
+    let machine = d.join("machine.toml");
+    let report: serde_json::Value = serde_json::from_str(&ok(bin()
+        .arg("identify")
+        .arg(&log)
+        .arg("--scenario")
+        .arg(&twin)
+        .arg("--out")
+        .arg(&machine)
+        .arg("--validate")
+        .arg(&held_log)
+        .arg("--json")))
+    .unwrap();
+
+    // (key, truth per arm or machine-wide, tolerance)
+    let within = |key: &str, truth: &[f64], tolerance: f64| {
+        for (i, t) in truth.iter().enumerate() {
+            let arm = (truth.len() == 3).then_some(i + 1);
+            let (v, se) = value(&report, key, arm);
+            assert!((v / t - 1.0).abs() <= tolerance, "{key} {arm:?}: {v} ± {se} against {t} (tolerance {tolerance})");
+        }
+    };
+    within("torque_constant_scale", &[0.95, 1.04, 0.98], 0.05);
+    within("winding_resistance_scale", &[1.1, 1.15, 1.05], 0.10);
+    within("backlash_scale", &[1.1, 0.9, 1.2], 0.05);
+    within("gear_stiffness_scale", &[0.9, 1.1, 1.05], 0.05);
+    within("upper_arm_mass_scale", &[1.08, 0.94, 1.05], 0.10);
+    within("unknown_payload_kg", &[0.4], 0.10);
+
+    let v = &report["validation"];
+    let (nominal, identified) = (v["nominal_rms_deg"].as_f64().unwrap(), v["identified_rms_deg"].as_f64().unwrap());
+    assert!(identified * 5.0 <= nominal, "free run on the held-out log: nominal {nominal}°, identified {identified}°");
+
+    // the identified machine is a plant a scenario loads, and one key twice is refused
+    let both = d.join("both.toml");
+    std::fs::write(&both, format!("machine = \"{}\"\n{exc_text}\n[plant]\nbacklash_scale = 2.0\n", machine.display())).unwrap();
+    let out = bin().arg("run").arg(&both).output().unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{err}");
+    assert!(err.contains("plant.backlash_scale") && err.contains("machine file"), "{err}");
+
+    // a log shorter than the experiment is refused
+    let text = std::fs::read_to_string(&log).unwrap();
+    let short = d.join("short.csv");
+    std::fs::write(&short, text.lines().take(30_000).collect::<Vec<_>>().join("\n") + "\n").unwrap();
+    short_is_refused(&short, &twin);
+}
+
+fn short_is_refused(short: &Path, scenario: &Path) {
+    let out =
+        bin().arg("identify").arg(short).arg("--scenario").arg(scenario).arg("--out").arg(short.with_extension("toml")).output().unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{err}");
+    assert!(err.contains("short.csv") && err.contains("column `t_s`") && err.contains("shorter than the experiment"), "{err}");
+}
