@@ -80,6 +80,7 @@ const TABLES: &[At] = &[
     At::Trajectory("waypoints"),
     At::Trajectory("cleaning_pass"),
     At::Trajectory("program"),
+    At::Trajectory("excitation"),
     At::ProgramStep,
     At::Disturbance,
 ];

@@ -134,6 +134,30 @@ fn a_hidden_machine_is_identified_and_its_twin_follows_a_held_out_log() {
     assert_eq!(out.status.code(), Some(2), "{err}");
     assert!(err.contains("plant.backlash_scale") && err.contains("machine file"), "{err}");
 
+    // the identified machine as the controllers' model, on the hidden machine: the paper
+    // step's feedforward (statics, with Ki = 0) then carries the true load
+    let step = std::fs::read_to_string(common::root().join("scenarios/paper_step.toml")).unwrap();
+    let step = format!("model = \"{}\"\n{}{HIDDEN}", common::root().join("models/delta.urdf").display(), on_the_machine(&step));
+    let step = step.replace("compare = [\"pid\", \"fuzzy_pid\"]", "compare = [\"pid\"]");
+    let errors = |text: String, name: &str| -> Vec<(f64, f64)> {
+        let path = d.join(name);
+        std::fs::write(&path, text).unwrap();
+        let r: serde_json::Value = serde_json::from_str(&ok(bin().arg("run").arg(&path).arg("--json"))).unwrap();
+        let axes = &r["results"][0]["physics_axes"];
+        ["x", "y", "z"].iter().map(|a| (axes[*a]["steady_state_error_mm"].as_f64().unwrap(), axes[*a]["iae"].as_f64().unwrap())).collect()
+    };
+    let nominal = errors(step.clone(), "step_nominal.toml");
+    let informed = errors(format!("nominal_machine = \"{}\"\n{step}", machine.display()), "step_identified.toml");
+    for (axis, (n, i)) in nominal.iter().zip(&informed).enumerate() {
+        assert!(
+            i.0.abs() < 0.6 * n.0.abs(),
+            "axis {axis}: steady-state error {} mm on the identified model, {} mm on the nominal",
+            i.0,
+            n.0
+        );
+        assert!(i.1 < n.1, "axis {axis}: IAE {} on the identified model, {} on the nominal", i.1, n.1);
+    }
+
     // a log shorter than the experiment is refused
     let text = std::fs::read_to_string(&log).unwrap();
     let short = d.join("short.csv");

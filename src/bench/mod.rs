@@ -4,6 +4,7 @@
 //! own flags, so a flag that does not apply is refused, not ignored.
 
 mod fmu;
+mod identify;
 mod memory;
 mod serve;
 mod speed;
@@ -69,6 +70,12 @@ pub enum BenchCommand {
         #[arg(long)]
         json: bool,
     },
+    /// Identifying a machine from a 60 s log at 1 kHz (target: 60 s), beside simulating
+    /// the experiment that wrote it.
+    Identify {
+        #[arg(long)]
+        json: bool,
+    },
     /// The FMU layer's cost: the plant session stepped directly, and through the FMU
     /// library's C API loaded with dlopen, as a master loads it.
     Fmu {
@@ -91,6 +98,7 @@ pub fn run(mode: Option<BenchCommand>, speed: SpeedArgs) -> Result<()> {
         Some(BenchCommand::Tune { budget, json }) => run_tune(budget, json),
         Some(BenchCommand::Fmu { repeats, library, json }) => run_fmu(repeats, library, json),
         Some(BenchCommand::Serve { seconds, python, json }) => serve::run(seconds, python, json),
+        Some(BenchCommand::Identify { json }) => run_identify(json),
     }
 }
 
@@ -164,6 +172,23 @@ pub fn run_tune(budget: usize, json: bool) -> Result<()> {
         for r in &runs {
             println!("  {:<10} {:>6.1} s   peak RSS {:>5.1} MB   (target <= 90 s)", r.controller, r.wall_s, r.peak_rss_mb);
         }
+    }
+    Ok(())
+}
+
+pub fn run_identify(json: bool) -> Result<()> {
+    let b = identify::measure()?;
+    if json {
+        print_json(&b);
+    } else {
+        println!(
+            "bench identify: the designed experiment ({:.1} s, {} rows at 1 kHz) on rapier, logged, then identified",
+            b.log_s, b.log_rows
+        );
+        println!("  design (800 evaluations)      {:>6.1} s", b.design_s);
+        println!("  experiment, simulated+logged  {:>6.1} s   (the baseline)", b.experiment_s);
+        println!("  reading the log               {:>6.1} s", b.read_s);
+        println!("  identification                {:>6.1} s   (target <= {:.0} s)", b.identify_s, b.target_s);
     }
     Ok(())
 }

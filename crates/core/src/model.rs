@@ -18,6 +18,9 @@ pub struct DeltaModel {
     pub geometry: DeltaGeometry,
     pub masses: DeltaMassModel,
     pub kinematics: DeltaKinematics,
+    /// The mechanism as the URDF draws it, kept when `mechanism` is an identified
+    /// machine's (`with_identified`): the true plant is always built from the drawing.
+    drawn: Option<std::sync::Arc<Mechanism>>,
 }
 
 impl DeltaModel {
@@ -26,7 +29,7 @@ impl DeltaModel {
         let geometry = DeltaGeometry::from_mechanism(&mechanism)?;
         let masses = DeltaMassModel::from_mechanism(&mechanism, &geometry);
         let kinematics = DeltaKinematics::new(&geometry);
-        Ok(DeltaModel { mechanism, geometry, masses, kinematics })
+        Ok(DeltaModel { mechanism, geometry, masses, kinematics, drawn: None })
     }
 
     /// This model with a calibration: the mechanism as drawn (the true plant is still
@@ -36,6 +39,19 @@ impl DeltaModel {
     pub fn calibrated(&self, errors: &GeometricErrors, encoder_offset_rad: [f64; 3]) -> std::result::Result<Self, (String, String)> {
         let built = BuiltGeometry::new(&self.mechanism, &self.geometry, errors, encoder_offset_rad)?;
         Ok(DeltaModel { kinematics: DeltaKinematics::new(&self.geometry).with_built(built), ..self.clone() })
+    }
+
+    /// The mechanism as the URDF draws it: what the true plant is built from, whatever
+    /// the controller's side knows.
+    pub fn drawn_mechanism(&self) -> &Mechanism {
+        self.drawn.as_deref().unwrap_or(&self.mechanism)
+    }
+
+    /// This model with an identified machine's `mechanism` (its masses, friction and
+    /// motors) and `masses` on the controller's side; the drawing stays for the plant.
+    pub fn with_identified(&self, mechanism: Mechanism, masses: DeltaMassModel) -> Self {
+        let drawn = Some(self.drawn.clone().unwrap_or_else(|| std::sync::Arc::new(self.mechanism.clone())));
+        DeltaModel { mechanism, masses, drawn, ..self.clone() }
     }
 
     /// The closed-form dynamics of this model, with the reflected rotor inertias and a

@@ -113,6 +113,11 @@ pub struct Scenario {
     /// `[plant]` keys become this scenario's true plant.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub machine: Option<PathBuf>,
+    /// An identified machine as the controllers' model (relative to the scenario file):
+    /// its masses, friction and motors (and geometry, where it has them) on the
+    /// controller's side; the true plant is unchanged.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub nominal_machine: Option<PathBuf>,
     pub duration_s: f64,
     #[serde(default)]
     pub payload_kg: f64,
@@ -323,19 +328,44 @@ impl Scenario {
         })
     }
 
-    /// The controller's model: the URDF, calibrated when `model_calibration` names a file.
+    /// The controller's model: the URDF, calibrated when `model_calibration` names a
+    /// file, and an identified machine's when `nominal_machine` does.
     pub fn load_model(&self) -> Result<crate::model::DeltaModel> {
         let model = crate::model::DeltaModel::load(&self.model_path())?;
-        match self.calibration_path() {
-            None => Ok(model),
+        let model = match self.calibration_path() {
+            None => model,
             Some(path) => {
                 let c = super::ModelCalibration::load(&path)?;
                 c.apply(&model, self.sensors.encoder_location).map_err(|(k, r)| match k.as_str() {
                     "encoder_location" => self.bad("model_calibration", format!("{}: {r}", path.display())),
                     _ => Error::Scenario { file: path.clone(), location: String::new(), key: k, reason: r },
-                })
+                })?
             }
-        }
+        };
+        let Some(m) = &self.nominal_machine else { return Ok(model) };
+        let path = if m.is_absolute() { m.clone() } else { self.source.parent().unwrap_or(Path::new(".")).join(m) };
+        let file = super::MachineFile::load(&path)?;
+        let dev = file.plant_section().map_err(|r| self.bad("nominal_machine", format!("{}: {r}", path.display())))?;
+        let at = |(k, r): (String, String)| Error::Scenario {
+            file: path.clone(),
+            location: String::new(),
+            key: format!("plant.{k}"),
+            reason: r,
+        };
+        crate::plant::TruePlant::check(&model, &dev).map_err(at)?;
+        // the geometry it carries, as a calibration does
+        let geometric = dev.geometric_errors();
+        let offsets = dev.encoder_offset_counts.values();
+        let model = if geometric.is_zero() && offsets == [0.0; 3] {
+            model
+        } else {
+            if self.model_calibration.is_some() {
+                return Err(self.bad("nominal_machine", "carries geometry, and so does model_calibration: keep one"));
+            }
+            let per_count = self.sensors.encoder_location.rad_per_count(&model.mechanism.actuators);
+            model.calibrated(&geometric, [0, 1, 2].map(|i| offsets[i] * per_count[i])).map_err(at)?
+        };
+        Ok(crate::plant::TruePlant::identified_model(&model, &dev))
     }
 
     /// The machine this scenario describes: what the plant session is built from.

@@ -37,21 +37,22 @@ impl TruePlant {
     /// Checks deviations that only make sense against the model (an efficiency the
     /// scale would push past 1); returns (key below `plant.`, reason).
     pub fn check(model: &DeltaModel, dev: &PlantSection) -> Result<(), (String, String)> {
-        model.mechanism.actuators.iter().try_for_each(|a| dev.check_efficiency(a.gearhead.efficiency))?;
-        model.mechanism.actuators.iter().filter_map(|a| a.gearhead.compliance).try_for_each(|c| dev.check_backlash(c.backlash_rad))?;
+        let drawn = model.drawn_mechanism();
+        drawn.actuators.iter().try_for_each(|a| dev.check_efficiency(a.gearhead.efficiency))?;
+        drawn.actuators.iter().filter_map(|a| a.gearhead.compliance).try_for_each(|c| dev.check_backlash(c.backlash_rad))?;
         for (i, arm) in model.geometry.arms.iter().enumerate() {
-            let f = model.mechanism.joint_friction(arm.shoulder_joint);
+            let f = drawn.joint_friction(arm.shoulder_joint);
             if let Some(s) = f.stribeck {
                 dev.check_static_friction(i, s.static_nm, f.coulomb_nm)?;
             }
         }
-        assemble(&mut model.mechanism.clone(), &model.geometry, &dev.geometric_errors())
+        assemble(&mut drawn.clone(), &model.geometry, &dev.geometric_errors())
     }
 
     /// Checks that the sensors the settings ask for exist on the model; returns (key
     /// below `sensors.`, reason).
     pub fn check_sensors(model: &DeltaModel, sensors: &SensorSettings) -> Result<(), (String, String)> {
-        let missing = model.mechanism.actuators.iter().find(|a| a.arm_encoder.is_none());
+        let missing = model.drawn_mechanism().actuators.iter().find(|a| a.arm_encoder.is_none());
         let key = if sensors.encoder_location == EncoderLocation::Arm { "encoder_location" } else { "encoders" };
         match (sensors.fitted().contains(&EncoderLocation::Arm), missing) {
             (true, Some(a)) => Err((
@@ -76,7 +77,8 @@ impl TruePlant {
 
     pub fn new(model: &DeltaModel, known_payload_kg: f64, dev: &PlantSection) -> Self {
         let g = &model.geometry;
-        let mut mechanism = model.mechanism.clone();
+        let drawn = model.drawn_mechanism();
+        let mut mechanism = drawn.clone();
         let platform = mechanism.subtree(g.platform_link);
         for id in 0..mechanism.links.len() {
             let scale = if let Some(arm) = g.arms.iter().position(|a| a.upper_arm_link == id) {
@@ -105,8 +107,7 @@ impl TruePlant {
                 }
             }
         }
-        let actuators = model
-            .mechanism
+        let actuators = drawn
             .actuators
             .iter()
             .enumerate()
@@ -157,6 +158,18 @@ impl TruePlant {
             encoder_noise_counts: dev.encoder_noise_counts,
             measurement_delay_samples: dev.measurement_delay_samples,
         }
+    }
+
+    /// `model` as the controllers would know an identified machine: its masses (the
+    /// unknown payload among the platform's), friction and motors from `dev`'s keys; the
+    /// kinematics and the drawing the true plant is built from stay.
+    pub fn identified_model(model: &DeltaModel, dev: &PlantSection) -> DeltaModel {
+        let truth = TruePlant::new(model, 0.0, dev);
+        let mut mechanism = truth.mechanism;
+        mechanism.actuators = truth.actuators;
+        let mut masses = truth.masses;
+        masses.platform_kg += dev.unknown_payload_kg;
+        model.with_identified(mechanism, masses)
     }
 
     /// Builds the physics, with each motor's reflected inertia on its shoulder when

@@ -1,0 +1,52 @@
+//! `bench identify`: the wall time of identifying a machine from a 60 s log at 1 kHz
+//! (target: at most 60 s on this machine's two cores), beside the baseline of simulating
+//! the experiment that wrote it, in one sitting. The experiment is `identify design`'s on
+//! the shipped model, run on rapier with the drives' current noise, and logged.
+
+use std::time::Instant;
+
+use serde::Serialize;
+
+use crate::commands::run::{execute_scenario, RunOptions};
+use delta_twin_core::config::{excitation_scenario, Scenario};
+use delta_twin_core::machine_log::MachineLog;
+use delta_twin_core::sim::prepare;
+use delta_twin_core::study::identify::{design, identify, DesignLimits};
+use delta_twin_core::{Error, Result};
+
+#[derive(Debug, Serialize)]
+pub struct IdentifyBench {
+    pub log_s: f64,
+    pub log_rows: usize,
+    pub design_s: f64,
+    /// The baseline: the experiment simulated and logged (rapier).
+    pub experiment_s: f64,
+    pub read_s: f64,
+    pub identify_s: f64,
+    pub target_s: f64,
+}
+
+pub fn measure() -> Result<IdentifyBench> {
+    let dir = tempfile::tempdir().map_err(|e| Error::Runtime(e.to_string()))?;
+    let base = crate::cli::default_scenario();
+    let mut s = Scenario::load(&base)?;
+    let model = prepare(&mut s)?;
+    let started = Instant::now();
+    let d = design(&model, s.payload_kg, 5, &DesignLimits::default(), 800, 1)?;
+    let design_s = started.elapsed().as_secs_f64();
+    let text = excitation_scenario(&base, &d.spec)?.replacen("[sensors]\n", "[sensors]\ncurrent_noise_a = 0.3\n", 1);
+    let path = dir.path().join("excitation.toml");
+    std::fs::write(&path, text).map_err(|e| Error::Write { file: path.clone(), reason: e.to_string() })?;
+    let log = dir.path().join("excitation.csv");
+    let started = Instant::now();
+    let scenario = Scenario::load_with(&path, crate::cli::registry())?;
+    execute_scenario(scenario, &RunOptions { log: Some(log.clone()), ..RunOptions::default() })?;
+    let experiment_s = started.elapsed().as_secs_f64();
+    let started = Instant::now();
+    let logs = vec![MachineLog::load(&log, None)?];
+    let read_s = started.elapsed().as_secs_f64();
+    let started = Instant::now();
+    identify(&model, s.payload_kg, &logs)?;
+    let identify_s = started.elapsed().as_secs_f64();
+    Ok(IdentifyBench { log_s: logs[0].duration_s(), log_rows: logs[0].len(), design_s, experiment_s, read_s, identify_s, target_s: 60.0 })
+}
