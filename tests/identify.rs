@@ -172,3 +172,41 @@ fn short_is_refused(short: &Path, scenario: &Path) {
     assert_eq!(out.status.code(), Some(2), "{err}");
     assert!(err.contains("short.csv") && err.contains("column `t_s`") && err.contains("shorter than the experiment"), "{err}");
 }
+
+/// The study over the shipped spread: plant i follows from (file, seed, i), whatever the
+/// thread count; every plant is identified against its own truth.
+#[test]
+fn the_study_does_not_depend_on_the_job_count() {
+    let d = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("identify_study");
+    std::fs::create_dir_all(&d).unwrap();
+    let text = std::fs::read_to_string(common::root().join("scenarios/identify/excitation.toml")).unwrap();
+    let text = text
+        .replace("model = \"../../models/delta.urdf\"", &format!("model = \"{}\"", common::root().join("models/delta.urdf").display()))
+        .replacen("[physics]\n", "[physics]\nengine = \"analytic\"\n", 1);
+    let file = d.join("excitation.toml");
+    std::fs::write(&file, text).unwrap();
+    let study = |jobs: &str| -> serde_json::Value {
+        let out = d.join(format!("jobs{jobs}"));
+        let r: serde_json::Value = serde_json::from_str(&ok(bin()
+            .args(["identify", "study"])
+            .arg(&file)
+            .args(["--plants", "3", "--jobs", jobs, "--json", "--out"])
+            .arg(&out)))
+        .unwrap();
+        assert!(out.join("identify_study.png").exists());
+        r["study"].clone()
+    };
+    let (one, two) = (study("1"), study("2"));
+    assert_eq!(one, two, "the study depends on the thread count");
+    let plants = one["plants"].as_array().unwrap();
+    assert_eq!(plants.len(), 3);
+    for p in plants {
+        assert!(p["error"].is_null(), "{p}");
+        // the torque constants come back within 1 % on every plant of the spread
+        for (e, truth) in p["estimates"].as_array().unwrap().iter().map(|e| (&e[0], e[1].as_f64().unwrap())) {
+            if e["key"] == "torque_constant_scale" {
+                assert!((e["value"].as_f64().unwrap() / truth - 1.0).abs() < 0.01, "{e} against {truth}");
+            }
+        }
+    }
+}

@@ -34,7 +34,7 @@ pub fn measure() -> Result<IdentifyBench> {
     let started = Instant::now();
     let d = design(&model, s.payload_kg, 5, &DesignLimits::default(), 800, 1)?;
     let design_s = started.elapsed().as_secs_f64();
-    let text = excitation_scenario(&base, &d.spec)?.replacen("[sensors]\n", "[sensors]\ncurrent_noise_a = 0.3\n", 1);
+    let text = excitation_scenario(&base, &d.spec, dir.path())?.replacen("[sensors]\n", "[sensors]\ncurrent_noise_a = 0.3\n", 1);
     let path = dir.path().join("excitation.toml");
     std::fs::write(&path, text).map_err(|e| Error::Write { file: path.clone(), reason: e.to_string() })?;
     let log = dir.path().join("excitation.csv");

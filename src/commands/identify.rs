@@ -18,7 +18,7 @@ use delta_twin_core::machine_log::MachineLog;
 use delta_twin_core::plant::EncoderLocation;
 use delta_twin_core::signals::TrajectorySpec;
 use delta_twin_core::sim::{prepare, replay, Frame, Observer, ReplayDrive};
-use delta_twin_core::study::identify::{design, identify, DesignLimits, Identification};
+use delta_twin_core::study::identify::{design, identify, over_plants, DesignLimits, Identification};
 use delta_twin_core::{DeltaModel, Error, Result};
 
 #[derive(Debug, clap::Args)]
@@ -64,11 +64,35 @@ pub enum IdentifyCommand {
         #[arg(long)]
         json: bool,
     },
+    /// Identification over plants drawn from the experiment's [uncertainty]: identified
+    /// against true, per key, with figures.
+    Study {
+        /// The experiment's scenario (from `identify design`), with an [uncertainty] table.
+        scenario: PathBuf,
+        #[arg(long, default_value_t = 20)]
+        plants: usize,
+        #[arg(long, default_value_t = 1)]
+        seed: u64,
+        /// Parallel plants (default: the available cores). Results do not depend on it.
+        #[arg(long)]
+        jobs: Option<usize>,
+        /// Output folder (default: out/identify/study).
+        #[arg(long, value_name = "DIR")]
+        out: Option<PathBuf>,
+        #[arg(long)]
+        json: bool,
+    },
 }
 
 pub fn run(args: IdentifyArgs) -> Result<()> {
-    if let Some(IdentifyCommand::Design { scenario, out, harmonics, budget, seed, json }) = args.command {
-        return run_design(&scenario, out, harmonics, budget, seed, json);
+    match args.command {
+        Some(IdentifyCommand::Design { scenario, out, harmonics, budget, seed, json }) => {
+            return run_design(&scenario, out, harmonics, budget, seed, json)
+        }
+        Some(IdentifyCommand::Study { scenario, plants, seed, jobs, out, json }) => {
+            return run_study(&scenario, plants, seed, jobs, out, json)
+        }
+        None => {}
     }
     let scenario_path = args.scenario.clone().ok_or_else(|| Error::Input("identify needs --scenario FILE (the twin's model)".into()))?;
     if args.logs.is_empty() {
@@ -182,7 +206,9 @@ fn run_design(scenario_path: &Path, out: Option<PathBuf>, harmonics: usize, budg
     }
     let d = design(&model, scenario.payload_kg, harmonics, &DesignLimits::default(), budget, seed)?;
     let out = out.unwrap_or_else(|| PathBuf::from("out/identify/excitation.toml"));
-    let text = delta_twin_core::config::excitation_scenario(scenario_path, &d.spec)?;
+    let dir = out.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(Path::new("."));
+    std::fs::create_dir_all(dir).map_err(|e| Error::Write { file: out.clone(), reason: e.to_string() })?;
+    let text = delta_twin_core::config::excitation_scenario(scenario_path, &d.spec, dir)?;
     write_bytes(&out, text.as_bytes())?;
     if json {
         print_json(&serde_json::json!({ "design": d, "out": out, "duration_s": d.spec.duration_s() }));
@@ -201,4 +227,63 @@ fn run_design(scenario_path: &Path, out: Option<PathBuf>, harmonics: usize, budg
         println!("wrote {}: run it with `delta-twin run {} --log LOG.csv`, or on the machine", out.display(), out.display());
     }
     Ok(())
+}
+
+fn run_study(path: &Path, plants: usize, seed: u64, jobs: Option<usize>, out: Option<PathBuf>, json: bool) -> Result<()> {
+    if plants == 0 {
+        return Err(Error::Input("--plants must be at least 1".into()));
+    }
+    let mut scenario = Scenario::load_with(path, crate::cli::registry())?;
+    let model = prepare(&mut scenario)?;
+    let jobs = jobs.unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
+    let started = std::time::Instant::now();
+    let study = over_plants(&scenario, &model, plants, seed, jobs, crate::interrupt::token())?;
+    let wall_s = started.elapsed().as_secs_f64();
+    let out = out.unwrap_or_else(|| PathBuf::from("out/identify/study"));
+    std::fs::create_dir_all(&out).map_err(|e| Error::Write { file: out.clone(), reason: e.to_string() })?;
+    write_bytes(&out.join("study.json"), serde_json::to_string_pretty(&study).expect("a study serializes").as_bytes())?;
+    crate::plots::study::box_plots(
+        &out,
+        "identify_study",
+        &format!("{plants} plants of {}: identified − true", path.display()),
+        &panels(&study),
+    )?;
+    if json {
+        print_json(&serde_json::json!({ "study": study, "wall_s": wall_s, "out": out }));
+    } else {
+        let failed = study.plants.iter().filter(|p| p.error.is_some()).count();
+        println!(
+            "identify study: {} plants ({failed} failed) of {} in {wall_s:.1} s, drawn over {}",
+            study.plants.len(),
+            path.display(),
+            study.dimensions.join(", ")
+        );
+        println!("{:<28}{:>5}{:>16}{:>16}{:>18}", "key", "arm", "median |error|", "max |error|", "within 3 σ (share)");
+        for k in &study.keys {
+            let within = k.sigmas.iter().filter(|s| s.abs() <= 3.0).count() as f64 / k.sigmas.len().max(1) as f64;
+            let arm = k.arm.map_or("-".into(), |a| a.to_string());
+            println!("{:<28}{:>5}{:>16.4}{:>16.4}{:>18.2}", k.key, arm, k.median_abs, k.max_abs, within);
+        }
+        println!("wrote {} and identify_study.png", out.join("study.json").display());
+    }
+    if study.partial {
+        return Err(Error::Cancelled("the study stopped early; the plants done so far are written".into()));
+    }
+    Ok(())
+}
+
+/// One box panel per key: its error per arm, in % of the nominal for scales, in g for the payload.
+fn panels(study: &delta_twin_core::study::identify::IdentifyStudy) -> Vec<crate::plots::study::BoxPanel> {
+    let mut out: Vec<crate::plots::study::BoxPanel> = Vec::new();
+    for k in &study.keys {
+        let payload = k.key == "unknown_payload_kg";
+        let (unit, scale, tolerance) = if payload { ("g", 1000.0, 100.0) } else { ("% of nominal", 100.0, 10.0) };
+        let metric = format!("{} ({unit})", k.key);
+        let group = (k.arm.map_or("all".to_string(), |a| format!("arm {a}")), k.errors.iter().map(|e| e * scale).collect());
+        match out.iter_mut().find(|p| p.metric == metric) {
+            Some(p) => p.groups.push(group),
+            None => out.push(crate::plots::study::BoxPanel { metric, limits: vec![-tolerance, tolerance], groups: vec![group] }),
+        }
+    }
+    out
 }

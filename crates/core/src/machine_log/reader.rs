@@ -54,10 +54,10 @@ fn err(file: &Path, at: Option<(usize, u64)>, column: &str, reason: impl Into<St
 }
 
 /// The header in the file's leading `#` lines, as TOML with the lines where they were.
-fn leading_header(path: &Path) -> Result<String> {
+fn leading_header(path: &Path, input: impl std::io::Read) -> Result<String> {
     use std::io::BufRead;
     let mut out = String::new();
-    for line in std::io::BufReader::new(crate::open_stream(path)?).lines() {
+    for line in std::io::BufReader::new(input).lines() {
         let line = line.map_err(|e| Error::Read { file: path.into(), reason: e.to_string() })?;
         let Some(rest) = line.trim_start().strip_prefix('#') else { break };
         out.push_str(rest.strip_prefix(' ').unwrap_or(rest));
@@ -79,7 +79,7 @@ impl MachineLog {
     pub fn load(path: &Path, sidecar: Option<&Path>) -> Result<Self> {
         let (header_file, header_text) = match sidecar {
             Some(s) => (s.to_path_buf(), crate::read_text(s)?),
-            None => (path.to_path_buf(), leading_header(path)?),
+            None => (path.to_path_buf(), leading_header(path, crate::open_stream(path)?)?),
         };
         if header_text.trim().is_empty() {
             return Err(err(
@@ -93,12 +93,20 @@ impl MachineLog {
         header.validate().map_err(|(key, reason)| Error::Scenario { file: header_file.clone(), location: String::new(), key, reason })?;
         let model_path = header.model_path(&header_file);
         let model = DeltaModel::load(&model_path)?;
-        Self::parse(path, header, model_path, &model)
+        Self::parse(path, std::io::BufReader::new(crate::open_stream(path)?), header, model_path, &model)
     }
 
-    fn parse(path: &Path, header: LogHeader, model_path: PathBuf, model: &DeltaModel) -> Result<Self> {
-        let stream = std::io::BufReader::new(crate::open_stream(path)?);
-        let mut csv = csv::ReaderBuilder::new().comment(Some(b'#')).trim(csv::Trim::All).from_reader(stream);
+    /// A log held in memory (one the twin wrote for a study), named `source`, with its
+    /// `#` header, on `model` (loaded from `model_path`).
+    pub fn from_text(source: &Path, text: &str, model_path: &Path, model: &DeltaModel) -> Result<Self> {
+        let header_text = leading_header(source, text.as_bytes())?;
+        let header: LogHeader = toml::from_str(&header_text).map_err(|e| toml_error(source, &header_text, e))?;
+        header.validate().map_err(|(key, reason)| Error::Scenario { file: source.into(), location: String::new(), key, reason })?;
+        Self::parse(source, text.as_bytes(), header, model_path.to_path_buf(), model)
+    }
+
+    fn parse(path: &Path, input: impl std::io::Read, header: LogHeader, model_path: PathBuf, model: &DeltaModel) -> Result<Self> {
+        let mut csv = csv::ReaderBuilder::new().comment(Some(b'#')).trim(csv::Trim::All).from_reader(input);
         let names: Vec<String> =
             csv.headers().map_err(|e| err(path, None, "<header row>", e.to_string()))?.iter().map(String::from).collect();
         if let Some((k, n)) = names.iter().enumerate().find(|(k, n)| names[..*k].contains(n)) {

@@ -125,6 +125,7 @@ fn evaluate(model: &DeltaModel, payload_kg: f64, limits: &DesignLimits, spec: &E
             arms[i].theta.push(j.theta[i]);
             arms[i].rate.push(j.rate[i]);
             arms[i].acceleration.push(j.acceleration[i]);
+            arms[i].capped.push(false);
         }
     }
     // every gear's torque must reverse for its play to show

@@ -36,7 +36,7 @@ pub fn fit(m: &Measurements, arm: usize, tau_c: &[f64]) -> Result<Fit, String> {
     let mut rows = Rows::new(4);
     let mut negative = 0usize;
     for k in 0..m.samples {
-        if tau_c[k].abs() >= CONTACT_NM && !near[k] {
+        if tau_c[k].abs() >= CONTACT_NM && !near[k] && !s.capped[k] {
             let twist = s.motor_theta[k] - s.theta[k];
             let twist_rate = s.motor_rate[k] - s.rate[k];
             rows.push(&[twist, -tau_c[k].signum(), twist_rate, 1.0], tau_c[k]);

@@ -74,7 +74,7 @@ pub fn identify(model: &DeltaModel, known_payload_kg: f64, logs: &[MachineLog]) 
         let filtering = Filtering::default_for(log.header.sample_rate_hz);
         let h = 1.0 / log.header.sample_rate_hz;
         let decays = [0, 1, 2].map(|i| decay(h, actuators[i].motor.resistance_ohm, actuators[i].motor.inductance_h));
-        measurements.push(Measurements::of(log, filtering, decays)?);
+        measurements.push(Measurements::of(log, filtering, decays, cap_currents(actuators))?);
     }
     let mut plant = PlantSection::default();
     let mut estimates = Vec::new();
@@ -272,6 +272,15 @@ impl Identification {
     }
 }
 
+/// The current above which each arm's torque may be at the gearhead's cap: 90 % of the
+/// cap over a torque constant 5 % above the catalogue's (the spread a machine's may have).
+fn cap_currents(actuators: &[crate::robot::ActuatorSpec]) -> [f64; 3] {
+    [0, 1, 2].map(|i| {
+        let a = &actuators[i];
+        0.9 * a.gearhead.intermittent_torque_nm / (1.05 * a.motor.torque_constant_nm_per_a * a.gearhead.ratio * a.gearhead.efficiency)
+    })
+}
+
 fn estimate(key: &str, arm: usize, value: f64, std_error: f64) -> Estimate {
     Estimate { key: key.into(), arm: Some(arm + 1), value, std_error, kept: true }
 }
@@ -328,6 +337,7 @@ fn merge(all: &[Measurements]) -> Measurements {
             ] {
                 to.extend_from_slice(from);
             }
+            o.capped.extend_from_slice(&s.capped);
             match (&mut o.electrical, &s.electrical) {
                 (Some(oe), Some(se)) => {
                     oe.voltage.extend_from_slice(&se.voltage);

@@ -20,6 +20,10 @@ pub struct ArmSignals {
     pub motor_rate: Vec<f64>,
     pub motor_acceleration: Vec<f64>,
     pub current: Vec<f64>,
+    /// Samples near one where the torque may have reached the gearhead's cap (its
+    /// intermittent rating, which the drive model enforces): there the current no longer
+    /// says the torque, so the gear and mechanism stages leave them out.
+    pub capped: Vec<bool>,
     /// The electrical equation's terms where the log has voltages: the voltage held
     /// over the sample, the current it drives, and the motor speed (at the output).
     pub electrical: Option<Electrical>,
@@ -73,8 +77,9 @@ pub fn decay(h: f64, resistance_ohm: f64, inductance_h: f64) -> f64 {
 
 impl Measurements {
     /// `decays[i]`: the current's decay over a sample for arm i (the electrical terms
-    /// need it); the first and last `edge` samples are dropped (the filters' ends).
-    pub fn of(log: &MachineLog, filtering: Filtering, decays: [f64; 3]) -> Result<Self> {
+    /// need it); `cap_current_a[i]`: the current above which arm i's torque may be capped.
+    /// The first and last `edge` samples are dropped (the filters' ends).
+    pub fn of(log: &MachineLog, filtering: Filtering, decays: [f64; 3], cap_current_a: [f64; 3]) -> Result<Self> {
         let motor = log.encoder(EncoderLocation::Motor).ok_or_else(|| {
             log.lacks(&columns::axes(columns::MOTOR_COUNTS)[0], "identification needs the motor encoder (the gear's input side)")
         })?;
@@ -113,7 +118,13 @@ impl Measurements {
                     raw_current: pick(&raw_current),
                 }
             });
+            // a capped sample taints what the filter spreads it over
+            let mut near_cap = vec![false; n];
+            for k in (0..n).filter(|k| raw_current[*k].abs() >= cap_current_a[i]) {
+                near_cap[k.saturating_sub(edge)..(k + edge).min(n)].iter_mut().for_each(|c| *c = true);
+            }
             ArmSignals {
+                capped: kept.iter().map(|k| near_cap[*k]).collect(),
                 theta: pick(&a),
                 acceleration: pick(&derivative(&a_rate, dt)),
                 rate: pick(&a_rate),

@@ -12,8 +12,10 @@ mod identification;
 mod least_squares;
 mod measurements;
 mod rigid_body;
+mod study;
 
 pub use design::{design, Design, DesignLimits};
 pub use filter::ZeroPhaseLowPass;
 pub use identification::{identify, Correlated, Estimate, Identification};
 pub use least_squares::{condition, solve, Fit, Rows};
+pub use study::{over_plants, IdentifyStudy, KeyErrors, PlantResult};

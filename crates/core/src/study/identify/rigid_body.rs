@@ -50,7 +50,7 @@ pub fn rows(m: &Measurements, nominal: &DeltaDynamics, scaled: &[DeltaDynamics; 
         let Some(per_arm) = scaled.iter().map(|d| d.inverse(&theta, &rate, &acc)).collect::<Option<Vec<_>>>() else { continue };
         let Some(payload) = heavier.inverse(&theta, &rate, &acc) else { continue };
         for i in 0..3 {
-            if rate[i].abs() < SLIDING_RAD_S.max(REVERSAL_S * acc[i].abs()) {
+            if rate[i].abs() < SLIDING_RAD_S.max(REVERSAL_S * acc[i].abs()) || m.arms[i].capped.get(k).copied().unwrap_or(false) {
                 continue;
             }
             let mut c = [0.0; COLUMNS];
