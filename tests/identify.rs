@@ -158,11 +158,49 @@ fn a_hidden_machine_is_identified_and_its_twin_follows_a_held_out_log() {
         assert!(i.1 < n.1, "axis {axis}: IAE {} on the identified model, {} on the nominal", i.1, n.1);
     }
 
+    // tuned on the identified machine against tuned on the nominal one, at one budget, each
+    // judged by its cost on the true (hidden) machine
+    let (on_nominal, on_identified) = tuned_costs(&d, &step, &machine);
+    eprintln!("the tuned PID's cost on the true machine: tuned on the nominal {on_nominal:.4}, on the identified {on_identified:.4}");
+    assert!(on_identified < on_nominal, "cost on the true machine: tuned on the identified {on_identified}, on the nominal {on_nominal}");
+
     // a log shorter than the experiment is refused
     let text = std::fs::read_to_string(&log).unwrap();
     let short = d.join("short.csv");
     std::fs::write(&short, text.lines().take(30_000).collect::<Vec<_>>().join("\n") + "\n").unwrap();
     short_is_refused(&short, &twin);
+}
+
+/// The PID tuned (budget 48, seed 1) on the paper step's nominal machine and on the
+/// identified one, each tune's best judged on the hidden machine: (nominal, identified).
+fn tuned_costs(d: &Path, step_hidden: &str, machine: &Path) -> (f64, f64) {
+    use delta_twin_core::sim::CancelToken;
+    use delta_twin_core::study::tune::{optimize, Tuning};
+    let without_plant = &step_hidden[..step_hidden.find("[plant]").unwrap()];
+    std::fs::write(d.join("tune_step_nominal.toml"), without_plant).unwrap();
+    std::fs::write(d.join("tune_step_identified.toml"), format!("machine = \"{}\"\n{without_plant}", machine.display())).unwrap();
+    std::fs::write(d.join("tune_step_true.toml"), step_hidden).unwrap();
+    let paper = std::fs::read_to_string(common::root().join("scenarios/tune_paper.toml")).unwrap();
+    let tune_file = |on: &str| {
+        let text = paper
+            .replace(
+                "scenarios = [\"paper_step.toml\", \"paper_disturbance.toml\", \"paper_sine.toml\"]",
+                &format!("scenarios = [\"tune_step_{on}.toml\"]"),
+            )
+            .replace("search_physics = { substeps = 2, pgs_iterations = 1 }\n", "")
+            .replace("finalists = 3", "finalists = 1");
+        let path = d.join(format!("tune_{on}.toml"));
+        std::fs::write(&path, format!("model = \"{}\"\n{text}", common::root().join("models/delta.urdf").display())).unwrap();
+        Tuning::load(&path, "pid", None, 1).unwrap()
+    };
+    let judge = tune_file("true");
+    let best_on = |t: &Tuning| {
+        let start = t.space.unit_of(&t.base);
+        let history = optimize(&start, 48, 1, 2, &CancelToken::default(), &|u: &[f64]| t.cost(&t.space.values(u), false), |_| {}).unwrap();
+        let best = history.iter().min_by(|a, b| a.cost.total_cmp(&b.cost)).unwrap();
+        judge.cost(&t.space.values(&best.unit), false)
+    };
+    (best_on(&tune_file("nominal")), best_on(&tune_file("identified")))
 }
 
 fn short_is_refused(short: &Path, scenario: &Path) {
