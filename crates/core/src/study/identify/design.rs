@@ -12,9 +12,7 @@ use super::least_squares::condition;
 use super::measurements::{ArmSignals, Measurements};
 use super::rigid_body;
 use crate::error::{Error, Result};
-use crate::kinematics::DeltaDynamics;
 use crate::model::DeltaModel;
-use crate::plant::{PlantSection, TruePlant};
 use crate::robot::JointKind;
 use crate::signals::{ExcitationSpec, JointReference, TrajectorySpec};
 
@@ -87,19 +85,7 @@ fn evaluate(model: &DeltaModel, payload_kg: f64, limits: &DesignLimits, spec: &E
     let period = 1.0 / spec.base_frequency_hz;
     let traj = TrajectorySpec::Excitation(spec.clone());
     let mut reference = JointReference::new(&model.kinematics);
-    let truth = TruePlant::nominal(model, payload_kg);
-    let rotors = [0, 1, 2].map(|i| truth.rotor_on_arm_kg_m2(i));
-    let dynamics = |dev: &PlantSection, extra: f64| {
-        let t = TruePlant::new(model, payload_kg + extra, dev);
-        DeltaDynamics::new(&t.kinematics, &t.masses, rotors, t.payload_kg)
-    };
-    let nominal = dynamics(&PlantSection::default(), 0.0);
-    let scaled = [0, 1, 2].map(|j| {
-        let mut dev = PlantSection::default();
-        dev.upper_arm_mass_scale.set_arm(j, 2.0);
-        dynamics(&dev, 0.0)
-    });
-    let heavier = dynamics(&PlantSection::default(), 1.0);
+    let columns = rigid_body::ColumnDynamics::of(model, payload_kg);
     let mut arms: [ArmSignals; 3] = Default::default();
     let (mut peak_rate, mut peak_torque, mut excess) = (0.0f64, 0.0f64, 0.0f64);
     let mut negative = [0usize; 3];
@@ -108,7 +94,7 @@ fn evaluate(model: &DeltaModel, payload_kg: f64, limits: &DesignLimits, spec: &E
         // the second period: past the fade-in, all harmonics at full amplitude
         let t = spec.fade_s.max(period) + period * k as f64 / n as f64;
         let Ok(j) = reference.at(&traj, t) else { return (1e12, 0.0, 0.0) };
-        let Some(tau) = nominal.inverse(&j.theta, &j.rate, &j.acceleration) else { return (1e12, 0.0, 0.0) };
+        let Some(tau) = columns.nominal_torques(&j.theta, &j.rate, &j.acceleration) else { return (1e12, 0.0, 0.0) };
         for i in 0..3 {
             let joint = &model.mechanism.joints[model.geometry.arms[i].shoulder_joint];
             let JointKind::Revolute { limits: l, .. } = &joint.kind else { continue };
@@ -135,7 +121,7 @@ fn evaluate(model: &DeltaModel, payload_kg: f64, limits: &DesignLimits, spec: &E
     }
     let m = Measurements { arms, arm_encoder: false, samples: n, dt_s: period / n as f64 };
     let zeros = vec![[0.0; 3]; n];
-    let rows = rigid_body::rows(&m, &nominal, &scaled, &heavier, &zeros);
+    let rows = rigid_body::rows(&m, &columns, &zeros);
     let friction = [0, 1, 2].map(|i| model.mechanism.joint_friction(model.geometry.arms[i].shoulder_joint));
     let stribeck = [0, 1, 2].map(|i| friction[i].stribeck.map_or(0.02, |s| s.velocity_rad_s));
     let c = condition(&rigid_body::regression(&rows, stribeck));

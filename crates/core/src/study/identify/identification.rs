@@ -16,10 +16,9 @@ use super::least_squares::Fit;
 use super::measurements::{decay, Filtering, Measurements};
 use super::{electrical, gear, rigid_body};
 use crate::error::{Error, Result};
-use crate::kinematics::DeltaDynamics;
 use crate::machine_log::MachineLog;
 use crate::model::DeltaModel;
-use crate::plant::{PlantSection, TruePlant};
+use crate::plant::PlantSection;
 
 /// One identified value, under its `[plant]` key.
 #[derive(Debug, Clone, Serialize)]
@@ -67,8 +66,9 @@ const MAX_RELATIVE_ERROR: f64 = 0.25;
 /// Identifies the machine in `logs` on the model `model` with a known payload
 /// `known_payload_kg`.
 pub fn identify(model: &DeltaModel, known_payload_kg: f64, logs: &[MachineLog]) -> Result<Identification> {
-    let actuators = &model.mechanism.actuators;
-    let nominal_plant = TruePlant::nominal(model, known_payload_kg);
+    // the scales are of the URDF's values, whatever the scenario's controllers know
+    let drawn = model.drawn_mechanism();
+    let actuators = &drawn.actuators;
     let mut measurements = Vec::new();
     for log in logs {
         let filtering = Filtering::default_for(log.header.sample_rate_hz);
@@ -151,20 +151,8 @@ pub fn identify(model: &DeltaModel, known_payload_kg: f64, logs: &[MachineLog]) 
     }
 
     // 3. the mechanism, on the arms' side of the gears
-    let rotors = [0, 1, 2].map(|i| nominal_plant.rotor_on_arm_kg_m2(i));
-    let dynamics = |dev: &PlantSection, payload: f64| {
-        let t = TruePlant::new(model, known_payload_kg + payload, dev);
-        DeltaDynamics::new(&t.kinematics, &t.masses, rotors, t.payload_kg)
-    };
-    let nominal = dynamics(&PlantSection::default(), 0.0);
-    let scaled = [0, 1, 2].map(|j| {
-        let mut dev = PlantSection::default();
-        dev.upper_arm_mass_scale.set_arm(j, 2.0);
-        dynamics(&dev, 0.0)
-    });
-    let heavier = dynamics(&PlantSection::default(), 1.0);
-    let rows = rigid_body::rows(&merged, &nominal, &scaled, &heavier, &tau_c);
-    let friction = [0, 1, 2].map(|i| model.mechanism.joint_friction(model.geometry.arms[i].shoulder_joint));
+    let rows = rigid_body::rows(&merged, &rigid_body::ColumnDynamics::of(model, known_payload_kg), &tau_c);
+    let friction = [0, 1, 2].map(|i| drawn.joint_friction(model.geometry.arms[i].shoulder_joint));
     let start = [0, 1, 2].map(|i| friction[i].stribeck.map_or(0.02, |s| s.velocity_rad_s));
     let (fit, stribeck) =
         rigid_body::fit(&rows, start).ok_or_else(|| Error::Runtime("the logs hold too few moving samples to fit the mechanism".into()))?;

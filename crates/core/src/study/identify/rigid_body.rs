@@ -17,6 +17,8 @@
 use super::least_squares::{solve, Fit, Rows};
 use super::measurements::Measurements;
 use crate::kinematics::DeltaDynamics;
+use crate::model::DeltaModel;
+use crate::plant::{PlantSection, TruePlant};
 
 /// An arm must turn at least this fast for its friction to be the sliding curve (rad/s),
 /// and be at least this far in time from reversing at its present deceleration (s): a
@@ -37,10 +39,40 @@ pub struct Row {
     target: f64,
 }
 
-/// The rows from one log: `nominal` is the dynamics at unit scales with the known
-/// payload, `scaled[j]` with arm j's mass doubled, `heavier` with 1 kg more on the
-/// platform; `tau` the torque each arm's gear passed, per sample.
-pub fn rows(m: &Measurements, nominal: &DeltaDynamics, scaled: &[DeltaDynamics; 3], heavier: &DeltaDynamics, tau: &[[f64; 3]]) -> Vec<Row> {
+/// The dynamics the columns are differences of: the drawn machine at unit scales with
+/// the known payload, with arm j's mass doubled, and with 1 kg more on the platform. The
+/// arms carry the rotors a rigid gear puts on them (a compliant gear's are its own).
+pub struct ColumnDynamics {
+    nominal: DeltaDynamics,
+    scaled: [DeltaDynamics; 3],
+    heavier: DeltaDynamics,
+}
+
+impl ColumnDynamics {
+    pub fn of(model: &DeltaModel, known_payload_kg: f64) -> Self {
+        let rotors = [0, 1, 2].map(|i| TruePlant::nominal(model, known_payload_kg).rotor_on_arm_kg_m2(i));
+        let dynamics = |dev: &PlantSection, extra_kg: f64| {
+            let t = TruePlant::new(model, known_payload_kg + extra_kg, dev);
+            DeltaDynamics::new(&t.kinematics, &t.masses, rotors, t.payload_kg)
+        };
+        let scaled = [0, 1, 2].map(|j| {
+            let mut dev = PlantSection::default();
+            dev.upper_arm_mass_scale.set_arm(j, 2.0);
+            dynamics(&dev, 0.0)
+        });
+        ColumnDynamics { nominal: dynamics(&PlantSection::default(), 0.0), scaled, heavier: dynamics(&PlantSection::default(), 1.0) }
+    }
+
+    /// The nominal machine's inverse dynamics (N m).
+    pub fn nominal_torques(&self, theta: &[f64; 3], rate: &[f64; 3], acc: &[f64; 3]) -> Option<[f64; 3]> {
+        self.nominal.inverse(theta, rate, acc)
+    }
+}
+
+/// The rows from one log's measurements `m`; `tau` the torque each arm's gear passed,
+/// per sample.
+pub fn rows(m: &Measurements, columns: &ColumnDynamics, tau: &[[f64; 3]]) -> Vec<Row> {
+    let (nominal, scaled, heavier) = (&columns.nominal, &columns.scaled, &columns.heavier);
     let mut out = Vec::new();
     for (k, tau) in tau.iter().enumerate().take(m.samples) {
         let theta = [0, 1, 2].map(|i| m.arms[i].theta[k]);
