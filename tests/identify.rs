@@ -236,6 +236,25 @@ fn the_study_does_not_depend_on_the_job_count() {
     };
     let (one, two) = (study("1"), study("2"));
     assert_eq!(one, two, "the study depends on the thread count");
+    // plant 1 written as a plain scenario replays: run and logged, then identified, it
+    // gives the study's estimates to the bit
+    let out = d.join("sample");
+    ok(bin().args(["identify", "study"]).arg(&file).args(["--plants", "3", "--sample", "1", "--out"]).arg(&out));
+    let plant = out.join("plant_1.toml");
+    let log = out.join("plant_1.csv");
+    ok(bin().arg("run").arg(&plant).arg("--log").arg(&log));
+    let again: serde_json::Value = serde_json::from_str(&ok(bin()
+        .arg("identify")
+        .arg(&log)
+        .arg("--scenario")
+        .arg(&plant)
+        .arg("--out")
+        .arg(out.join("m.toml"))
+        .arg("--json")))
+    .unwrap();
+    let replayed: Vec<&serde_json::Value> = again["identification"]["estimates"].as_array().unwrap().iter().collect();
+    let studied: Vec<&serde_json::Value> = one["plants"][1]["estimates"].as_array().unwrap().iter().map(|e| &e[0]).collect();
+    assert_eq!(replayed, studied, "plant 1 of the study does not replay");
     let plants = one["plants"].as_array().unwrap();
     assert_eq!(plants.len(), 3);
     for p in plants {

@@ -19,6 +19,7 @@ use delta_twin_core::plant::EncoderLocation;
 use delta_twin_core::signals::TrajectorySpec;
 use delta_twin_core::sim::{prepare, replay, Frame, Observer, ReplayDrive};
 use delta_twin_core::study::identify::{design, identify, over_plants, DesignLimits, Identification};
+use delta_twin_core::study::sweep::Spread;
 use delta_twin_core::{DeltaModel, Error, Result};
 
 #[derive(Debug, clap::Args)]
@@ -76,6 +77,10 @@ pub enum IdentifyCommand {
         /// Parallel plants (default: the available cores). Results do not depend on it.
         #[arg(long)]
         jobs: Option<usize>,
+        /// Write plant I as a plain scenario (DIR/plant_I.toml) that `run --log` and
+        /// `identify` replay, and stop.
+        #[arg(long, value_name = "I")]
+        sample: Option<usize>,
         /// Output folder (default: out/identify/study).
         #[arg(long, value_name = "DIR")]
         out: Option<PathBuf>,
@@ -89,8 +94,8 @@ pub fn run(args: IdentifyArgs) -> Result<()> {
         Some(IdentifyCommand::Design { scenario, out, harmonics, budget, seed, json }) => {
             return run_design(&scenario, out, harmonics, budget, seed, json)
         }
-        Some(IdentifyCommand::Study { scenario, plants, seed, jobs, out, json }) => {
-            return run_study(&scenario, plants, seed, jobs, out, json)
+        Some(IdentifyCommand::Study { scenario, plants, seed, jobs, sample, out, json }) => {
+            return run_study(&scenario, plants, seed, jobs, sample, out, json)
         }
         None => {}
     }
@@ -229,18 +234,42 @@ fn run_design(scenario_path: &Path, out: Option<PathBuf>, harmonics: usize, budg
     Ok(())
 }
 
-fn run_study(path: &Path, plants: usize, seed: u64, jobs: Option<usize>, out: Option<PathBuf>, json: bool) -> Result<()> {
+fn run_study(
+    path: &Path,
+    plants: usize,
+    seed: u64,
+    jobs: Option<usize>,
+    sample: Option<usize>,
+    out: Option<PathBuf>,
+    json: bool,
+) -> Result<()> {
     if plants == 0 {
         return Err(Error::Input("--plants must be at least 1".into()));
     }
-    let mut scenario = Scenario::load_with(path, crate::cli::registry())?;
-    let model = prepare(&mut scenario)?;
-    let jobs = jobs.unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
-    let started = std::time::Instant::now();
-    let study = over_plants(&scenario, &model, plants, seed, jobs, crate::interrupt::token())?;
-    let wall_s = started.elapsed().as_secs_f64();
+    let spread = Spread::load_with(path, crate::cli::registry())?;
     let out = out.unwrap_or_else(|| PathBuf::from("out/identify/study"));
     std::fs::create_dir_all(&out).map_err(|e| Error::Write { file: out.clone(), reason: e.to_string() })?;
+    if let Some(i) = sample {
+        if i >= plants {
+            return Err(Error::Input(format!("--sample {i}: the study has plants 0 to {}", plants - 1)));
+        }
+        let sampler = delta_twin_core::study::sampling::Sampler::new(
+            delta_twin_core::study::sampling::Method::Lhs,
+            seed,
+            plants,
+            spread.dimensions.len(),
+        );
+        let (one, _) = spread.sample_scenario(seed, &sampler, i);
+        let file = out.join(format!("plant_{i}.toml"));
+        let header = format!("# plant {i} of `delta-twin identify study {} --plants {plants} --seed {seed}`\n", path.display());
+        write_bytes(&file, format!("{header}{}", spread.sample_document(&one)?).as_bytes())?;
+        println!("wrote {}", file.display());
+        return Ok(());
+    }
+    let jobs = jobs.unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
+    let started = std::time::Instant::now();
+    let study = over_plants(&spread, plants, seed, jobs, crate::interrupt::token())?;
+    let wall_s = started.elapsed().as_secs_f64();
     write_bytes(&out.join("study.json"), serde_json::to_string_pretty(&study).expect("a study serializes").as_bytes())?;
     crate::plots::study::box_plots(
         &out,

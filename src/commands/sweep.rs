@@ -176,10 +176,10 @@ pub fn run(args: SweepArgs) -> Result<()> {
     }
     let mut study = Study::load_with(&file, crate::cli::registry())?;
     if let Some(e) = args.engine {
-        study.scenario.physics.engine = e;
+        study.spread.scenario.physics.engine = e;
     }
     let spec = SweepSpec { file: file.canonicalize().unwrap_or(file.clone()), seed: args.seed, samples: args.samples, method: args.method };
-    let out = args.out.unwrap_or_else(|| PathBuf::from("out/sweep").join(study.scenario.display_name()));
+    let out = args.out.unwrap_or_else(|| PathBuf::from("out/sweep").join(study.spread.scenario.display_name()));
     if let Some(i) = args.sample {
         let p = out.join(format!("sample_{i}.toml"));
         outputs::write_sample(&study, &spec, i, &p)?;
@@ -215,7 +215,7 @@ pub fn run(args: SweepArgs) -> Result<()> {
     if let Some(b) = bar {
         b.finish_and_clear();
     }
-    let t = timing(&outcome, jobs, started.elapsed().as_secs_f64(), study.scenario.duration_s);
+    let t = timing(&outcome, jobs, started.elapsed().as_secs_f64(), study.spread.scenario.duration_s);
     if shard != Shard::ALL {
         let p = sweep::shard_path(&out, shard);
         crate::outputs::atomic::write_bytes(&p, sweep::shard_text(&spec, &outcome)?.as_bytes())?;

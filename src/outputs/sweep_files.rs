@@ -22,9 +22,9 @@ pub fn write_sample(study: &Study, spec: &SweepSpec, i: usize, path: &Path) -> R
     if i >= spec.samples {
         return Err(Error::Input(format!("--sample {i}: the sweep has samples 0..{}", spec.samples)));
     }
-    let sampler = Sampler::new(spec.method, spec.seed, spec.samples, study.dimensions.len());
-    let (mut scenario, _) = study.sample_scenario(spec.seed, &sampler, i);
-    scenario.name = Some(format!("{}_sample_{i}", study.scenario.display_name()));
+    let sampler = Sampler::new(spec.method, spec.seed, spec.samples, study.spread.dimensions.len());
+    let (mut scenario, _) = study.spread.sample_scenario(spec.seed, &sampler, i);
+    scenario.name = Some(format!("{}_sample_{i}", study.spread.scenario.display_name()));
     let mut text = format!(
         "# Sample {i} of a {}-sample sweep of {} (seed {}, {:?}): a plain scenario; `delta-twin run` replays it.\n",
         spec.samples,
@@ -32,14 +32,14 @@ pub fn write_sample(study: &Study, spec: &SweepSpec, i: usize, path: &Path) -> R
         spec.seed,
         spec.method
     );
-    text.push_str(&study.sample_document(&scenario)?);
+    text.push_str(&study.spread.sample_document(&scenario)?);
     write_bytes(path, text.as_bytes())
 }
 
 pub fn write_all(study: &Study, spec: &SweepSpec, outcome: &SweepOutcome, dir: &Path) -> Result<Written> {
     std::fs::create_dir_all(dir).map_err(|e| Error::Write { file: dir.into(), reason: e.to_string() })?;
-    let (dims, checks) = (&study.dimensions, &study.checks);
-    let summary = summary::summarize(&study.scenario.display_name(), spec, outcome.partial, dims, checks, &outcome.records);
+    let (dims, checks) = (&study.spread.dimensions, &study.checks);
+    let summary = summary::summarize(&study.spread.scenario.display_name(), spec, outcome.partial, dims, checks, &outcome.records);
     let mut files = Vec::new();
     let mut put = |name: &str, bytes: &[u8]| -> Result<()> {
         let p = dir.join(name);
@@ -63,6 +63,7 @@ pub fn write_all(study: &Study, spec: &SweepSpec, outcome: &SweepOutcome, dir: &
             metric: col.to_string(),
             limits: limits.clone(),
             groups: study
+                .spread
                 .scenario
                 .compare
                 .iter()

@@ -91,12 +91,12 @@ pub fn row(
                 if let Some(toml::Value::Table(c)) = o.get("controller") {
                     for (name, value) in c {
                         if let toml::Value::Table(t) = value {
-                            merge(study.scenario.controller.entry(name.clone()).or_default(), t);
+                            merge(study.spread.scenario.controller.entry(name.clone()).or_default(), t);
                         }
                     }
                 }
             }
-            study.scenario.compare = vec![kind.to_string()];
+            study.spread.scenario.compare = vec![kind.to_string()];
             let spec = super::sweep::SweepSpec {
                 file: dir.join("robustness_disturbance.toml"),
                 seed,

@@ -12,6 +12,7 @@ pub mod drivetrain_validation;
 pub mod goals;
 pub mod identify;
 pub mod sampling;
+mod spread;
 pub mod summary;
 pub mod sweep;
 pub mod tune;

@@ -5,31 +5,23 @@
 //! or the shard. A run that fails (watchdog, lamp contact, bad input) is a failed
 //! sample with its reason, never an abort.
 
-use rand::Rng;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
 use super::goals::{self, Check};
-use super::sampling::{self, Method, Sampler};
-use super::uncertainty::{self, Dimension};
+use super::sampling::{Method, Sampler};
+pub use super::spread::Spread;
 use crate::config::Scenario;
-use crate::config::ScenarioFile;
 use crate::control::Registry;
 use crate::error::{Error, Result};
-use crate::model::DeltaModel;
-use crate::plant::TruePlant;
 use crate::sim::metrics::MetricsRecorder;
-use crate::sim::{prepare, CancelToken, Runner};
+use crate::sim::{CancelToken, Runner};
 
-/// A study: the scenario as its file says, its dimensions and its goal checks.
+/// A study: a spread of plants (`Spread`) and the goal checks its runs are judged by.
 pub struct Study {
-    pub scenario: Scenario,
-    /// The scenario file, for located errors and for writing samples back as plain scenarios.
-    pub file: ScenarioFile,
-    pub model: DeltaModel,
-    pub dimensions: Vec<Dimension>,
+    pub spread: Spread,
     pub checks: Vec<Check>,
 }
 
@@ -40,64 +32,14 @@ impl Study {
 
     /// With the controller kinds of `registry` (yours beside the built-in ones).
     pub fn load_with(path: &Path, registry: &Registry) -> Result<Self> {
-        let file = ScenarioFile::load_with(path, registry)?;
-        let mut scenario = file.scenario.clone();
-        let model = prepare(&mut scenario).map_err(|e| file.located(e))?;
-        let bad = |key: String, reason: String| file.bad(key, reason);
-        let dimensions = match &scenario.uncertainty {
-            Some(u) if !u.is_empty() => uncertainty::dimensions(u).map_err(|(k, r)| bad(format!("uncertainty.{k}"), r))?,
-            _ => return Err(bad("uncertainty".into(), "a study needs at least one key to draw (see README, \"Studies\")".into())),
-        };
-        // the whole drawn range must be a plant the model accepts: both corners of the
-        // box (an unclipped tail far out on it, where the key takes any value)
-        for corner in [0, 1] {
-            let values: Vec<f64> = dimensions
-                .iter()
-                .map(|d| uncertainty::support_probe(if corner == 0 { d.distribution.range().0 } else { d.distribution.range().1 }))
-                .collect();
-            let plant = uncertainty::apply(&scenario.plant, &dimensions, &values);
-            plant
-                .validate()
-                .and_then(|()| TruePlant::check(&model, &plant))
-                .map_err(|(k, r)| bad(format!("uncertainty.{k}"), format!("the drawn range reaches an impossible plant: {r}")))?;
-        }
-        let columns: Vec<String> = goals::flatten(&MetricsRecorder::new(&scenario).finish()).into_keys().collect();
+        let spread = Spread::load_with(path, registry)?;
+        let (scenario, file) = (&spread.scenario, &spread.file);
+        let columns: Vec<String> = goals::flatten(&MetricsRecorder::new(scenario).finish()).into_keys().collect();
         let checks = match &scenario.goals {
-            Some(g) if !g.is_empty() => goals::checks(g, &columns).map_err(|(k, r)| bad(format!("goals.{k}"), r))?,
-            _ => return Err(bad("goals".into(), "a study needs at least one goal to judge the runs by".into())),
+            Some(g) if !g.is_empty() => goals::checks(g, &columns).map_err(|(k, r)| file.bad(format!("goals.{k}"), r))?,
+            _ => return Err(file.bad("goals".into(), "a study needs at least one goal to judge the runs by".into())),
         };
-        Ok(Study { scenario, file, model, dimensions, checks })
-    }
-
-    /// The scenario that sample i runs: the drawn `[plant]` and the sample's noise seed.
-    pub fn sample_scenario(&self, seed: u64, sampler: &Sampler, i: usize) -> (Scenario, Vec<f64>) {
-        let values = uncertainty::draw(&self.dimensions, &sampler.unit(i, self.dimensions.len()));
-        let mut s = self.scenario.clone();
-        s.plant = uncertainty::apply(&self.scenario.plant, &self.dimensions, &values);
-        s.sensors.seed = sampling::stream(seed, sampling::NOISE_SEED, i as u64, 0).next_u64();
-        (s, values)
-    }
-
-    /// Sample i as a plain scenario file: `[plant]` set to its draws, its noise seed,
-    /// no `[uncertainty]`, and the model by absolute path so it runs from anywhere.
-    pub fn sample_document(&self, sample: &Scenario) -> Result<String> {
-        self.file.variant(&sample.model_path(), |doc| {
-            doc.remove("uncertainty");
-            let plant = toml::Table::try_from(&sample.plant).map_err(|e| Error::Runtime(e.to_string()))?;
-            doc.insert("plant".into(), toml::Value::Table(plant));
-            let sensors = doc.entry("sensors").or_insert_with(|| toml::Value::Table(toml::Table::new()));
-            if let toml::Value::Table(t) = sensors {
-                t.insert("seed".into(), crate::plant::seed::to_toml(sample.sensors.seed));
-            }
-            // a sweep run on another engine (`--engine`) replays on that engine
-            if sample.physics.engine != self.file.scenario.physics.engine {
-                let engine = toml::Value::try_from(sample.physics.engine).map_err(|e| Error::Runtime(e.to_string()))?;
-                if let toml::Value::Table(t) = doc.entry("physics").or_insert_with(|| toml::Value::Table(toml::Table::new())) {
-                    t.insert("engine".into(), engine);
-                }
-            }
-            Ok(())
-        })
+        Ok(Study { spread, checks })
     }
 }
 
@@ -192,7 +134,7 @@ pub struct SweepOutcome {
 /// caller stopped is not a result).
 fn run_one(study: &Study, scenario: &Scenario, kind: &str, cancel: &CancelToken) -> Option<RunRecord> {
     let (metrics, failure, wall_s, physics_wall_s) =
-        match Runner::new(&study.model, scenario).cancelled_by(cancel).run_controller(kind, Vec::new()) {
+        match Runner::new(&study.spread.model, scenario).cancelled_by(cancel).run_controller(kind, Vec::new()) {
             Ok(r) if r.cancelled => return None,
             Ok(r) => (r.metrics, r.aborted, r.wall_s, r.physics_wall_s),
             Err(e) => (MetricsRecorder::new(scenario).finish(), Some(e.to_string()), 0.0, 0.0),
@@ -218,16 +160,16 @@ pub fn run(
     cancel: &CancelToken,
     on_sample: &(dyn Fn() + Sync),
 ) -> Result<SweepOutcome> {
-    let sampler = Sampler::new(spec.method, spec.seed, spec.samples, study.dimensions.len());
+    let sampler = Sampler::new(spec.method, spec.seed, spec.samples, study.spread.dimensions.len());
     let pool = rayon::ThreadPoolBuilder::new().num_threads(jobs.max(1)).build().map_err(|e| Error::Runtime(e.to_string()))?;
     let indices: Vec<usize> = shard.samples(spec.samples).collect();
     let finished: Vec<Option<SampleRecord>> = pool.install(|| {
         indices
             .par_iter()
             .map(|&i| {
-                let (scenario, values) = study.sample_scenario(spec.seed, &sampler, i);
+                let (scenario, values) = study.spread.sample_scenario(spec.seed, &sampler, i);
                 let mut runs = Vec::new();
-                for kind in &study.scenario.compare {
+                for kind in &study.spread.scenario.compare {
                     if cancel.is_cancelled() {
                         return None;
                     }

@@ -1,9 +1,11 @@
 //! `identify study`: identification over plants drawn from a scenario's `[uncertainty]`
-//! (the spread it ships), each one's identified values set against its truth. Each plant
+//! (the spread it ships, `study::Spread`, as `sweep` draws them: a Latin hypercube and a
+//! noise seed per plant), each one's identified values set against its truth. Each plant
 //! runs the experiment on the twin, logs it (in memory, through the same writer and
 //! reader as a file), and is identified on the nominal model. Plant i follows from
-//! (file, seed, i) alone: a Latin hypercube draw, and no thread count or order changes
-//! it; a plant that fails is a result with its reason, never an abort.
+//! (file, seed, N, i) alone, whatever the thread count, and replays as a plain scenario
+//! (`identify study --sample i`); a plant that fails is a result with its reason, never
+//! an abort.
 
 use rayon::prelude::*;
 use serde::Serialize;
@@ -15,6 +17,8 @@ use crate::machine_log::{LogWriter, MachineLog};
 use crate::model::DeltaModel;
 use crate::plant::{DeltaPlant, PlantSection};
 use crate::sim::{CancelToken, Frame, Observer};
+use crate::study::sampling::{Method, Sampler};
+use crate::study::sweep::Spread;
 
 /// One plant's identification against its truth.
 #[derive(Debug, Clone, Serialize)]
@@ -72,9 +76,7 @@ fn truth(plant: &PlantSection, key: &str, arm: Option<usize>) -> f64 {
     }
 }
 
-fn one_plant(s: &Scenario, model: &DeltaModel, plant: PlantSection, cancel: &CancelToken) -> Result<Vec<(Estimate, f64)>> {
-    let mut one = s.clone();
-    one.plant = plant;
+fn one_plant(mut one: Scenario, model: &DeltaModel, cancel: &CancelToken) -> Result<Vec<(Estimate, f64)>> {
     one.compare.truncate(1);
     let writer = LogWriter::new(model, &one.sensors.fitted());
     let model_path = one.model_path();
@@ -85,7 +87,7 @@ fn one_plant(s: &Scenario, model: &DeltaModel, plant: PlantSection, cancel: &Can
     if let Some(why) = outcome.aborted {
         return Err(Error::Runtime(why));
     }
-    let log = MachineLog::from_text(&s.source.with_extension("log.csv"), &recorder.text, &model_path, model)?;
+    let log = MachineLog::from_text(&one.source.with_extension("log.csv"), &recorder.text, &model_path, model)?;
     let found = identify(model, one.payload_kg, &[log])?;
     Ok(found
         .estimates
@@ -97,14 +99,10 @@ fn one_plant(s: &Scenario, model: &DeltaModel, plant: PlantSection, cancel: &Can
         .collect())
 }
 
-/// `n` plants from `s`'s `[uncertainty]` (seeded by `seed`), on `jobs` threads.
-pub fn over_plants(s: &Scenario, model: &DeltaModel, n: usize, seed: u64, jobs: usize, cancel: &CancelToken) -> Result<IdentifyStudy> {
-    let bad = |key: String, reason: String| Error::Scenario { file: s.source.clone(), location: String::new(), key, reason };
-    let dims = match &s.uncertainty {
-        Some(u) if !u.is_empty() => crate::study::uncertainty::dimensions(u).map_err(|(k, r)| bad(format!("uncertainty.{k}"), r))?,
-        _ => return Err(bad("uncertainty".into(), "a study draws its plants from [uncertainty], which this file lacks".into())),
-    };
-    let sampler = crate::study::sampling::Sampler::new(crate::study::sampling::Method::Lhs, seed, n, dims.len());
+/// `n` plants of `spread` (seeded by `seed`), on `jobs` threads.
+pub fn over_plants(spread: &Spread, n: usize, seed: u64, jobs: usize, cancel: &CancelToken) -> Result<IdentifyStudy> {
+    let dims = &spread.dimensions;
+    let sampler = Sampler::new(Method::Lhs, seed, n, dims.len());
     let pool = rayon::ThreadPoolBuilder::new().num_threads(jobs.max(1)).build().map_err(|e| Error::Runtime(e.to_string()))?;
     let plants: Vec<Option<PlantResult>> = pool.install(|| {
         (0..n)
@@ -113,9 +111,8 @@ pub fn over_plants(s: &Scenario, model: &DeltaModel, n: usize, seed: u64, jobs: 
                 if cancel.is_cancelled() {
                     return None;
                 }
-                let values = crate::study::uncertainty::draw(&dims, &sampler.unit(i, dims.len()));
-                let plant = crate::study::uncertainty::apply(&s.plant, &dims, &values);
-                Some(match one_plant(s, model, plant, cancel) {
+                let (one, values) = spread.sample_scenario(seed, &sampler, i);
+                Some(match one_plant(one, &spread.model, cancel) {
                     Err(Error::Cancelled(_)) => return None,
                     Ok(estimates) => PlantResult { plant: i, values, estimates, error: None },
                     Err(e) => PlantResult { plant: i, values, estimates: Vec::new(), error: Some(e.to_string()) },
