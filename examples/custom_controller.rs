@@ -49,7 +49,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
 
     let file = scenarios.join("robustness_disturbance.toml");
     let mut study = Study::load_with(&file, &registry)?;
-    with_pd_gravity(&mut study.scenario);
+    with_pd_gravity(&mut study.spread.scenario);
     let spec = SweepSpec { file, seed: 1, samples: 8, method: Method::Lhs };
     let outcome = sweep::run(&study, &spec, Shard::ALL, 2, &CancelToken::default(), &|| {})?;
     let passed = outcome.records.iter().filter(|r| r.runs[0].pass).count();
