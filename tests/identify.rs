@@ -158,6 +158,18 @@ fn a_hidden_machine_is_identified_and_its_twin_follows_a_held_out_log() {
         assert!(i.1 < n.1, "axis {axis}: IAE {} on the identified model, {} on the nominal", i.1, n.1);
     }
 
+    // a sweep's sample of a scenario naming the machine relatively runs from elsewhere
+    let without_plant = &step[..step.find("[plant]").unwrap()];
+    let sweep_file = d.join("sweep_on_machine.toml");
+    std::fs::write(
+        &sweep_file,
+        format!("machine = \"machine.toml\"\n{without_plant}\n[uncertainty]\nencoder_noise_counts = {{ uniform = [0.0, 1.0] }}\n[goals]\nsettling_time_s = {{ max = 1.0 }}\n"),
+    )
+    .unwrap();
+    let elsewhere = d.join("elsewhere");
+    ok(bin().arg("sweep").arg(&sweep_file).args(["--samples", "2", "--sample", "0", "--out"]).arg(&elsewhere));
+    ok(bin().arg("run").arg(elsewhere.join("sample_0.toml")));
+
     // tuned on the identified machine against tuned on the nominal one, at one budget, each
     // judged by its cost on the true (hidden) machine
     let (on_nominal, on_identified) = tuned_costs(&d, &step, &machine);

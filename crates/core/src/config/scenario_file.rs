@@ -49,6 +49,13 @@ impl ScenarioFile {
         if let Some(c) = self.scenario.calibration_path() {
             doc.insert("model_calibration".into(), toml::Value::String(absolute(&c)));
         }
+        // the identified machines it names, wherever the variant is written
+        let dir = self.scenario.source.parent().unwrap_or(Path::new("."));
+        for key in ["machine", "nominal_machine"] {
+            if let Some(p) = doc.get(key).and_then(|v| v.as_str()).map(|p| absolute(&dir.join(p))) {
+                doc.insert(key.into(), toml::Value::String(p));
+            }
+        }
         toml::to_string(&doc).map_err(|e| Error::Runtime(e.to_string()))
     }
 }
