@@ -69,8 +69,11 @@ fn a_hidden_machine_is_identified_and_its_twin_follows_a_held_out_log() {
         .arg(&exc)
         .args(["--budget", "800", "--json"])))
     .unwrap();
+    // the start (every coefficient equal) leaves the gears' torques on one side of their
+    // play and pays the penalty; the search ends well conditioned (3.2 measured)
     let (cond, start) = (design["design"]["condition"].as_f64().unwrap(), design["design"]["start_condition"].as_f64().unwrap());
-    assert!(cond < start / 2.0, "the search conditions the regressor: {cond} from {start}");
+    assert!(start >= 1e6, "the start is penalized: {start}");
+    assert!(cond < 10.0, "the search conditions the regressor: {cond}");
     // within half the URDF's 8.5 rad/s, and 70 % of the drives' peak torque (22.5 N m)
     assert!(design["design"]["peak_rate_rad_s"].as_f64().unwrap() <= 0.5 * 8.5 + 1e-9);
     assert!(design["design"]["peak_torque_nm"].as_f64().unwrap() <= 0.7 * 22.5 + 1e-9);

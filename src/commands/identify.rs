@@ -17,10 +17,10 @@ use delta_twin_core::config::Scenario;
 use delta_twin_core::machine_log::MachineLog;
 use delta_twin_core::plant::EncoderLocation;
 use delta_twin_core::signals::TrajectorySpec;
-use delta_twin_core::sim::{prepare, replay, Frame, Observer, ReplayDrive};
+use delta_twin_core::sim::{prepare, replay, Fanout, ReplayDrive};
 use delta_twin_core::study::identify::{design, identify, over_plants, DesignLimits, Identification};
 use delta_twin_core::study::sweep::Spread;
-use delta_twin_core::{DeltaModel, Error, Result};
+use delta_twin_core::{Error, Result};
 
 #[derive(Debug, clap::Args)]
 #[command(args_conflicts_with_subcommands = true)]
@@ -154,12 +154,6 @@ pub struct Validation {
     pub identified_rms_deg: f64,
 }
 
-struct Nothing;
-
-impl Observer for Nothing {
-    fn observe(&mut self, _: &DeltaModel, _: &dyn delta_twin_core::plant::DeltaPlant, _: &Frame) {}
-}
-
 /// The held-out log replayed (closed loop, free run) on the scenario's nominal plant and
 /// on the identified machine: the mean over the axes of the motor encoder's RMS parting.
 pub fn validate(scenario: &Scenario, machine: &Path, log_path: &Path, map: Option<&Path>) -> Result<Validation> {
@@ -167,7 +161,7 @@ pub fn validate(scenario: &Scenario, machine: &Path, log_path: &Path, map: Optio
     let rms = |s: &Scenario| -> Result<f64> {
         let mut s = s.clone();
         let model = prepare(&mut s)?;
-        let r = replay(&model, &s, &log, ReplayDrive::Reference, &mut Nothing)?;
+        let r = replay(&model, &s, &log, ReplayDrive::Reference, &mut Fanout(Vec::new()))?;
         let p = r
             .partings
             .iter()

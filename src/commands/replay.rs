@@ -11,7 +11,7 @@ use crate::recording::{self, GhostMachine, RerunObserver, RerunTarget};
 use delta_twin_core::config::Scenario;
 use delta_twin_core::machine_log::MachineLog;
 use delta_twin_core::plant::{DeltaPlant, EncoderLocation};
-use delta_twin_core::sim::{prepare, replay, Frame, Observer, ReplayDrive, ReplayReport};
+use delta_twin_core::sim::{prepare, replay, Fanout, Frame, Observer, ReplayDrive, ReplayReport};
 use delta_twin_core::{DeltaModel, Error, Result};
 use plotters::style::RGBColor;
 
@@ -56,12 +56,6 @@ impl Observer for Shadow<'_> {
     }
 }
 
-struct Nothing;
-
-impl Observer for Nothing {
-    fn observe(&mut self, _: &DeltaModel, _: &dyn DeltaPlant, _: &Frame) {}
-}
-
 pub fn run(args: ReplayArgs) -> Result<()> {
     let log = MachineLog::load(&args.log, args.map.as_deref())?;
     let mut scenario = Scenario::load_with(&args.scenario, crate::cli::registry())?;
@@ -69,7 +63,7 @@ pub fn run(args: ReplayArgs) -> Result<()> {
     let controller = scenario.compare.first().map(|c| c.as_str().to_string()).unwrap_or_default();
     let target = args.recording.target();
     let report = match &target {
-        None => replay(&model, &scenario, &log, args.drive, &mut Nothing)?,
+        None => replay(&model, &scenario, &log, args.drive, &mut Fanout(Vec::new()))?,
         Some(t) => {
             let rec = recording::open(t, &format!("replay of {}", args.log.display()), &[controller.as_str()])?;
             if let Some(lamp) = &scenario.lamp {

@@ -1,6 +1,6 @@
-//! `run --log`: a run written as a machine log (`delta_twin_core::machine_log`), one
-//! file per controller. Rows stream to an anonymous temporary file while the run goes
-//! (memory stays flat); the header and the rows are then written atomically.
+//! `run --log`: a run written as a machine log (`delta_twin_core::sim::LogRecorder`), one
+//! file per controller. The log streams to an anonymous temporary file while the run goes
+//! (memory stays flat) and is then written atomically.
 
 use std::fs::File;
 use std::io::{BufWriter, Seek, Write};
@@ -8,41 +8,29 @@ use std::path::{Path, PathBuf};
 
 use super::atomic::write_atomically;
 use delta_twin_core::config::Scenario;
-use delta_twin_core::machine_log::LogWriter;
 use delta_twin_core::plant::DeltaPlant;
-use delta_twin_core::sim::{Frame, Observer};
+use delta_twin_core::sim::{Frame, LogRecorder, Observer};
 use delta_twin_core::DeltaModel;
 use delta_twin_core::{Error, Result};
 
-pub struct MachineLogRows {
-    writer: LogWriter,
-    header: String,
-    line: String,
-    out: BufWriter<File>,
-    error: Option<std::io::Error>,
-}
+/// One controller's log, streamed to an anonymous temporary file until `finish`.
+pub struct MachineLogRows(LogRecorder<BufWriter<File>>);
 
 impl MachineLogRows {
     pub fn new(model: &DeltaModel, scenario: &Scenario) -> Result<Self> {
-        let writer = LogWriter::new(model, &scenario.sensors.fitted());
         // the model by its absolute path: the log may be read from anywhere
         let model_path = std::fs::canonicalize(scenario.model_path()).unwrap_or_else(|_| scenario.model_path());
-        let header = writer.header(&model_path.display().to_string(), scenario.control.rate_hz);
         let file = tempfile::tempfile().map_err(|e| Error::Runtime(format!("log buffer: {e}")))?;
-        Ok(MachineLogRows { writer, header, line: String::new(), out: BufWriter::new(file), error: None })
+        Ok(MachineLogRows(LogRecorder::new(model, scenario, &model_path.display().to_string(), BufWriter::new(file))))
     }
 
-    /// Writes the header and the rows to `dest`, atomically.
+    /// Writes the log to `dest`, atomically.
     pub fn finish(self, dest: &Path) -> Result<()> {
         let fail = |e: std::io::Error| Error::Write { file: dest.into(), reason: e.to_string() };
-        if let Some(e) = self.error {
-            return Err(fail(e));
-        }
-        let mut rows = self.out.into_inner().map_err(|e| fail(e.into_error()))?;
+        let mut rows = self.0.finish().map_err(fail)?.into_inner().map_err(|e| fail(e.into_error()))?;
         rows.rewind().map_err(fail)?;
         write_atomically(dest, |tmp| {
             let mut out = BufWriter::new(File::create(tmp).map_err(fail)?);
-            out.write_all(self.header.as_bytes()).map_err(fail)?;
             std::io::copy(&mut rows, &mut out).map_err(fail)?;
             out.flush().map_err(fail)
         })
@@ -50,13 +38,8 @@ impl MachineLogRows {
 }
 
 impl Observer for MachineLogRows {
-    fn observe(&mut self, _: &DeltaModel, _: &dyn DeltaPlant, frame: &Frame) {
-        if self.error.is_some() {
-            return;
-        }
-        self.line.clear();
-        self.writer.row(&frame.log_row(), &mut self.line);
-        self.error = self.out.write_all(self.line.as_bytes()).err();
+    fn observe(&mut self, model: &DeltaModel, plant: &dyn DeltaPlant, frame: &Frame) {
+        self.0.observe(model, plant, frame);
     }
 }
 

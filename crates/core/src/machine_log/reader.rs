@@ -17,12 +17,13 @@ use crate::signals::ReferenceSample;
 /// Per sample, three axes.
 pub type AxisSeries = Vec<[f64; 3]>;
 
-/// The commanded joint references; rates and accelerations where the log has them.
+/// The commanded joint references, with their rates and accelerations: the log's, or
+/// by central differences where it has none.
 #[derive(Debug, Clone, PartialEq)]
 pub struct JointReferenceLog {
     pub theta: AxisSeries,
-    pub rate: Option<AxisSeries>,
-    pub acceleration: Option<AxisSeries>,
+    pub rate: AxisSeries,
+    pub acceleration: AxisSeries,
 }
 
 /// A machine's log in SI: angles in rad (θ convention, the encoders' counts through the
@@ -266,10 +267,13 @@ impl MachineLog {
         let motor_rad = encoder(EncoderLocation::Motor)?;
         let arm_rad = encoder(EncoderLocation::Arm)?;
 
-        let reference = series(columns::REFERENCE).map(|theta| JointReferenceLog {
-            theta,
-            rate: series(columns::REFERENCE_RATE),
-            acceleration: series(columns::REFERENCE_ACCELERATION),
+        let axes_derivative = |x: &AxisSeries| -> AxisSeries {
+            differentiate(&t, &x.iter().map(|v| Vector3::from(*v)).collect::<Vec<_>>()).into_iter().map(Into::into).collect()
+        };
+        let reference = series(columns::REFERENCE).map(|theta| {
+            let rate = series(columns::REFERENCE_RATE).unwrap_or_else(|| axes_derivative(&theta));
+            let acceleration = series(columns::REFERENCE_ACCELERATION).unwrap_or_else(|| axes_derivative(&rate));
+            JointReferenceLog { theta, rate, acceleration }
         });
         let work = |g: usize| -> Option<Vec<Vector3<f64>>> {
             let got: Vec<&Vec<f64>> = columns::WORK_REFERENCE[g].iter().filter_map(|c| column(c).map(|(_, v)| v)).collect();

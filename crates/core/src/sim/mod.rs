@@ -7,6 +7,7 @@
 mod cancel;
 mod closed_loop;
 mod frame;
+mod log_recorder;
 mod machine;
 pub mod metrics;
 pub mod realtime;
@@ -16,6 +17,7 @@ mod runner;
 pub use cancel::{message as cancel_message, CancelToken};
 pub use closed_loop::{run, ClosedLoop, DriveMode, LoopFault, RunOutcome};
 pub use frame::{Fanout, Frame, Observer};
+pub use log_recorder::LogRecorder;
 pub use machine::{LinkPoses, Machine, MachineSettings, MachineState, MAX_LINKS};
 pub use replay::{replay, AxisParting, Parting, ReplayDrive, ReplayReport, ReplaySample};
 pub use runner::{check_plant, check_reachability, prepare, ControllerReport, Observers, Runner, ScenarioReport};

@@ -117,7 +117,7 @@ pub fn replay(model: &DeltaModel, s: &Scenario, log: &MachineLog, drive: ReplayD
     let kin = &model.kinematics;
     let home = kin.ik(&kin.home).unwrap_or([0.0; 3]);
     let dt = closed.control_dt();
-    let targets = LoggedTargets::of(log, model, dt, home);
+    let targets = LoggedTargets::of(log, model, home);
 
     // what is compared: every encoder both carry, and the currents unless they are the input
     let fitted = s.sensors.fitted();
@@ -219,8 +219,8 @@ impl Parting {
     }
 }
 
-/// The references a log gives the loop at each sample: its own where it has them;
-/// rates and accelerations by central differences, the work reference by FK where not.
+/// The references a log gives the loop at each sample: its own (the reader derives
+/// missing rates), the work reference by FK where the log has none.
 struct LoggedTargets {
     joint: Vec<JointTargets>,
     work: Vec<ReferenceSample>,
@@ -228,16 +228,12 @@ struct LoggedTargets {
 }
 
 impl LoggedTargets {
-    fn of(log: &MachineLog, model: &DeltaModel, dt: f64, home: [f64; 3]) -> Self {
+    fn of(log: &MachineLog, model: &DeltaModel, home: [f64; 3]) -> Self {
         let n = log.len();
         let kin = &model.kinematics;
         let joint: Vec<JointTargets> = match &log.reference {
             None => vec![JointTargets { theta: home, rate: [0.0; 3], acceleration: [0.0; 3] }; n],
-            Some(r) => {
-                let rate = r.rate.clone().unwrap_or_else(|| central(&r.theta, dt));
-                let acceleration = r.acceleration.clone().unwrap_or_else(|| central(&rate, dt));
-                (0..n).map(|k| JointTargets { theta: r.theta[k], rate: rate[k], acceleration: acceleration[k] }).collect()
-            }
+            Some(r) => (0..n).map(|k| JointTargets { theta: r.theta[k], rate: r.rate[k], acceleration: r.acceleration[k] }).collect(),
         };
         let work = match &log.work_reference {
             Some(w) => w.clone(),
@@ -263,15 +259,4 @@ impl LoggedTargets {
         };
         (r, self.joint[k], jet)
     }
-}
-
-fn central(x: &[[f64; 3]], dt: f64) -> Vec<[f64; 3]> {
-    let n = x.len();
-    (0..n)
-        .map(|k| {
-            let (a, b) = (k.saturating_sub(1), (k + 1).min(n - 1));
-            let span = (b - a).max(1) as f64 * dt;
-            [0, 1, 2].map(|i| (x[b][i] - x[a][i]) / span)
-        })
-        .collect()
 }

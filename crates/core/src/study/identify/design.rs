@@ -81,11 +81,10 @@ fn with_coefficients(base: &ExcitationSpec, x: &[f64]) -> ExcitationSpec {
 
 /// What one candidate costs: its condition number, or a penalty past the limits; with
 /// the peak rate and torque.
-fn evaluate(model: &DeltaModel, payload_kg: f64, limits: &DesignLimits, spec: &ExcitationSpec) -> (f64, f64, f64) {
+fn evaluate(model: &DeltaModel, columns: &rigid_body::ColumnDynamics, limits: &DesignLimits, spec: &ExcitationSpec) -> (f64, f64, f64) {
     let period = 1.0 / spec.base_frequency_hz;
     let traj = TrajectorySpec::Excitation(spec.clone());
     let mut reference = JointReference::new(&model.kinematics);
-    let columns = rigid_body::ColumnDynamics::of(model, payload_kg);
     let mut arms: [ArmSignals; 3] = Default::default();
     let (mut peak_rate, mut peak_torque, mut excess) = (0.0f64, 0.0f64, 0.0f64);
     let mut negative = [0usize; 3];
@@ -121,7 +120,7 @@ fn evaluate(model: &DeltaModel, payload_kg: f64, limits: &DesignLimits, spec: &E
     }
     let m = Measurements { arms, arm_encoder: false, samples: n, dt_s: period / n as f64 };
     let zeros = vec![[0.0; 3]; n];
-    let rows = rigid_body::rows(&m, &columns, &zeros);
+    let rows = rigid_body::rows(&m, columns, &zeros);
     let friction = [0, 1, 2].map(|i| model.mechanism.joint_friction(model.geometry.arms[i].shoulder_joint));
     let stribeck = [0, 1, 2].map(|i| friction[i].stribeck.map_or(0.02, |s| s.velocity_rad_s));
     let c = condition(&rigid_body::regression(&rows, stribeck));
@@ -135,10 +134,12 @@ pub fn design(model: &DeltaModel, payload_kg: f64, harmonics: usize, limits: &De
     let base = base_spec(harmonics);
     let dim = 6 * harmonics;
     let start = vec![0.3; dim];
-    let start_condition = evaluate(model, payload_kg, limits, &with_coefficients(&base, &start)).0;
+    // the regressor's dynamics, built once for every candidate
+    let columns = rigid_body::ColumnDynamics::of(model, payload_kg);
+    let start_condition = evaluate(model, &columns, limits, &with_coefficients(&base, &start)).0;
     let objective = |x: &cmaes::DVector<f64>| -> f64 {
         let x: Vec<f64> = x.iter().copied().collect();
-        evaluate(model, payload_kg, limits, &with_coefficients(&base, &x)).0
+        evaluate(model, &columns, limits, &with_coefficients(&base, &x)).0
     };
     let mut state = cmaes::CMAESOptions::new(start, 0.3)
         .seed(seed)
@@ -149,7 +150,7 @@ pub fn design(model: &DeltaModel, payload_kg: f64, harmonics: usize, limits: &De
     let best = result.overall_best.ok_or_else(|| Error::Runtime("the excitation search found no candidate".into()))?;
     let x: Vec<f64> = best.point.iter().copied().collect();
     let spec = with_coefficients(&base, &x);
-    let (condition, peak_rate_rad_s, peak_torque_nm) = evaluate(model, payload_kg, limits, &spec);
+    let (condition, peak_rate_rad_s, peak_torque_nm) = evaluate(model, &columns, limits, &spec);
     if condition >= 1e6 {
         return Err(Error::Runtime(format!(
             "no excitation within the limits was found in {budget} evaluations (best cost {condition:.3e}); raise the budget or the limits"

@@ -13,10 +13,10 @@ use serde::Serialize;
 use super::identification::{identify, Estimate};
 use crate::config::Scenario;
 use crate::error::{Error, Result};
-use crate::machine_log::{LogWriter, MachineLog};
+use crate::machine_log::MachineLog;
 use crate::model::DeltaModel;
-use crate::plant::{DeltaPlant, PlantSection};
-use crate::sim::{CancelToken, Frame, Observer};
+use crate::plant::PlantSection;
+use crate::sim::{CancelToken, LogRecorder};
 use crate::study::sampling::{Method, Sampler};
 use crate::study::sweep::Spread;
 
@@ -51,18 +51,6 @@ pub struct IdentifyStudy {
     pub partial: bool,
 }
 
-/// Collects what a drive would log, through the log writer.
-struct Recorder {
-    writer: LogWriter,
-    text: String,
-}
-
-impl Observer for Recorder {
-    fn observe(&mut self, _: &DeltaModel, _: &dyn DeltaPlant, frame: &Frame) {
-        self.writer.row(&frame.log_row(), &mut self.text);
-    }
-}
-
 /// The true value of `key` (arm `arm`, 1-based) in `plant`.
 fn truth(plant: &PlantSection, key: &str, arm: Option<usize>) -> f64 {
     let table = match toml::Value::try_from(plant) {
@@ -78,16 +66,16 @@ fn truth(plant: &PlantSection, key: &str, arm: Option<usize>) -> f64 {
 
 fn one_plant(mut one: Scenario, model: &DeltaModel, cancel: &CancelToken) -> Result<Vec<(Estimate, f64)>> {
     one.compare.truncate(1);
-    let writer = LogWriter::new(model, &one.sensors.fitted());
     let model_path = one.model_path();
-    let text = writer.header(&model_path.display().to_string(), one.control.rate_hz);
-    let mut recorder = Recorder { writer, text };
+    let mut recorder = LogRecorder::new(model, &one, &model_path.display().to_string(), Vec::new());
     let name = one.compare[0].clone();
     let outcome = crate::sim::run(model, &one, name.as_str(), &mut recorder, cancel)?;
     if let Some(why) = outcome.aborted {
         return Err(Error::Runtime(why));
     }
-    let log = MachineLog::from_text(&one.source.with_extension("log.csv"), &recorder.text, &model_path, model)?;
+    let text =
+        String::from_utf8(recorder.finish().map_err(|e| Error::Runtime(e.to_string()))?).map_err(|e| Error::Runtime(e.to_string()))?;
+    let log = MachineLog::from_text(&one.source.with_extension("log.csv"), &text, &model_path, model)?;
     let found = identify(model, one.payload_kg, &[log])?;
     Ok(found
         .estimates
