@@ -35,7 +35,11 @@ winding_resistance_scale = [1.1, 1.15, 1.05]
 /// `scenario`'s text on the analytic engine (the model identification assumes), with the
 /// drives' current measured to 1 % of their 30 A full scale and both encoders logged.
 fn on_the_machine(text: &str) -> String {
-    let text = text.replacen("[physics]\n", "[physics]\nengine = \"analytic\"\n", 1);
+    with_sensors(&text.replacen("[physics]\n", "[physics]\nengine = \"analytic\"\n", 1))
+}
+
+/// The same sensors on the scenario's own engine.
+fn with_sensors(text: &str) -> String {
     let sensors = match text.contains("encoders = ") {
         true => "current_noise_a = 0.3\n",
         false => "current_noise_a = 0.3\nencoders = [\"motor\", \"arm\"]\n",
@@ -80,7 +84,7 @@ fn a_hidden_machine_is_identified_and_its_twin_follows_a_held_out_log() {
         .args(["--budget", "800", "--json"])))
     .unwrap();
     // the start (every coefficient equal) leaves the gears' torques on one side of their
-    // play and pays the penalty; the search ends well conditioned (3.2 measured)
+    // play and pays the penalty; the search ends well conditioned (5.7 measured)
     let (cond, start) = (design["design"]["condition"].as_f64().unwrap(), design["design"]["start_condition"].as_f64().unwrap());
     assert!(start >= 1e6, "the start is penalized: {start}");
     assert!(cond < 10.0, "the search conditions the regressor: {cond}");
@@ -126,6 +130,24 @@ fn a_hidden_machine_is_identified_and_its_twin_follows_a_held_out_log() {
     within(&report, "gear_stiffness_scale", &[0.9, 1.1, 1.05], 0.05);
     within(&report, "upper_arm_mass_scale", &[1.08, 0.94, 1.05], 0.10);
     within(&report, "unknown_payload_kg", &[0.4], 0.10);
+    // the analytic engine's rods are the closed form's: nothing is missing from them
+    let (rods, rods_se) = value(&report, "rod_rotational_inertia_kg_m2", None);
+    assert!(rods.abs() <= 3.0 * rods_se, "the rods' missing inertia on the analytic engine: {rods} ± {rods_se}");
+    within(&report, "coulomb_friction_scale", &[1.3, 0.8, 1.1], 0.10);
+    within(&report, "static_friction_scale", &[1.1, 0.95, 1.05], 0.10);
+    // the viscous dampings and Stribeck velocities are known to 8–48 % (one standard
+    // error) from this experiment at this current noise: each one kept is within 3 of them
+    for (key, truth) in [("viscous_damping_scale", [1.2, 0.85, 1.1]), ("stribeck_velocity_scale", [1.2, 0.9, 1.1])] {
+        for (i, t) in truth.iter().enumerate() {
+            let (v, se) = value(&report, key, Some(i + 1));
+            let kept = report["identification"]["estimates"]
+                .as_array()
+                .unwrap()
+                .iter()
+                .any(|e| e["key"] == key && e["arm"] == i + 1 && e["kept"].as_bool().unwrap());
+            assert!(!kept || (v - t).abs() <= 3.0 * se, "{key} of arm {}: {v} ± {se} against {t}", i + 1);
+        }
+    }
 
     let v = &report["validation"];
     let (nominal, identified) = (v["nominal_rms_deg"].as_f64().unwrap(), v["identified_rms_deg"].as_f64().unwrap());
@@ -247,6 +269,45 @@ fn tuned_costs(d: &Path, machine: &Path) -> (f64, f64) {
     (best_on(&tune_file("nominal")), best_on(&tune_file("identified")))
 }
 
+/// The same hidden machine on rapier, whose rods are real bodies: the closed form leaves
+/// their rotational inertia out, and the mechanism's fit takes it as a column of its own
+/// (`kinematics/rod_rotation.rs`), so the masses stay true. Measured: the rods' column
+/// −0.0088 ± 0.0003 kg m² against the URDF's −0.00939, the masses within 0.7 % and the
+/// payload within 0.9 % (without the column: +6 … +9 % and −12 %).
+#[test]
+fn on_rapier_the_rods_inertia_comes_back_and_the_masses_stay_true() {
+    let d = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("identify_rapier");
+    std::fs::create_dir_all(&d).unwrap();
+    let exc = d.join("excitation.toml");
+    ok(bin()
+        .args(["identify", "design"])
+        .arg(common::root().join("scenarios/paper_step.toml"))
+        .arg("--out")
+        .arg(&exc)
+        .args(["--budget", "800"]));
+    let text = with_sensors(&std::fs::read_to_string(&exc).unwrap());
+    let (twin, hidden, log) = (d.join("twin.toml"), d.join("hidden.toml"), d.join("excitation.csv"));
+    std::fs::write(&twin, &text).unwrap();
+    std::fs::write(&hidden, format!("{text}{HIDDEN}")).unwrap();
+    ok(bin().arg("run").arg(&hidden).arg("--log").arg(&log));
+    let report = identified(&log, &twin, &d.join("m.toml"));
+    // the URDF's rods (models/delta.urdf): 0.074 kg over 0.8 m, 0.00714706 kg m² about
+    // their cross axes, split evenly by the lever rule (m L²/4 each), two a parallelogram
+    let urdf = 2.0 * (0.00714706266666667 - 0.074 * 0.8 * 0.8 / 4.0);
+    let (rods, se) = value(&report, "rod_rotational_inertia_kg_m2", None);
+    assert!((rods / urdf - 1.0).abs() <= 0.10, "the rods' missing inertia {rods} ± {se} against the URDF's {urdf}");
+    within(&report, "upper_arm_mass_scale", &[1.08, 0.94, 1.05], 0.10);
+    within(&report, "unknown_payload_kg", &[0.4], 0.10);
+    within(&report, "torque_constant_scale", &[0.95, 1.04, 0.98], 0.05);
+    within(&report, "backlash_scale", &[1.1, 0.9, 1.2], 0.05);
+    within(&report, "gear_stiffness_scale", &[0.9, 1.1, 1.05], 0.05);
+}
+
+/// `identify LOG --scenario SCENARIO --out OUT --json`'s report.
+fn identified(log: &Path, scenario: &Path, out: &Path) -> serde_json::Value {
+    serde_json::from_str(&ok(bin().arg("identify").arg(log).arg("--scenario").arg(scenario).arg("--out").arg(out).arg("--json"))).unwrap()
+}
+
 fn short_is_refused(short: &Path, scenario: &Path) {
     let out =
         bin().arg("identify").arg(short).arg("--scenario").arg(scenario).arg("--out").arg(short.with_extension("toml")).output().unwrap();
@@ -287,15 +348,7 @@ fn the_study_does_not_depend_on_the_job_count() {
     let plant = out.join("plant_1.toml");
     let log = out.join("plant_1.csv");
     ok(bin().arg("run").arg(&plant).arg("--log").arg(&log));
-    let again: serde_json::Value = serde_json::from_str(&ok(bin()
-        .arg("identify")
-        .arg(&log)
-        .arg("--scenario")
-        .arg(&plant)
-        .arg("--out")
-        .arg(out.join("m.toml"))
-        .arg("--json")))
-    .unwrap();
+    let again = identified(&log, &plant, &out.join("m.toml"));
     let replayed: Vec<&serde_json::Value> = again["identification"]["estimates"].as_array().unwrap().iter().collect();
     let studied: Vec<&serde_json::Value> = one["plants"][1]["estimates"].as_array().unwrap().iter().map(|e| &e[0]).collect();
     assert_eq!(replayed, studied, "plant 1 of the study does not replay");

@@ -315,12 +315,16 @@ fn run_study(args: StudyArgs) -> Result<()> {
     Ok(())
 }
 
-/// One box panel per key: its error per arm, in % of the nominal for scales, in g for the payload.
+/// One box panel per key: its error per arm, in % of the nominal for scales, in g for the
+/// payload, in g m² for the rods' inertia (10 % of the URDF's 9.4 g m² marked).
 fn panels(study: &delta_twin_core::study::identify::IdentifyStudy) -> Vec<crate::plots::study::BoxPanel> {
     let mut out: Vec<crate::plots::study::BoxPanel> = Vec::new();
     for k in &study.keys {
-        let payload = k.key == "unknown_payload_kg";
-        let (unit, scale, tolerance) = if payload { ("g", 1000.0, 100.0) } else { ("% of nominal", 100.0, 10.0) };
+        let (unit, scale, tolerance) = match k.key.as_str() {
+            "unknown_payload_kg" => ("g", 1000.0, 100.0),
+            delta_twin_core::study::identify::ROD_INERTIA_KEY => ("g m²", 1000.0, 0.94),
+            _ => ("% of nominal", 100.0, 10.0),
+        };
         let metric = format!("{} ({unit})", k.key);
         let group = (k.arm.map_or("all".to_string(), |a| format!("arm {a}")), k.errors.iter().map(|e| e * scale).collect());
         match out.iter_mut().find(|p| p.metric == metric) {

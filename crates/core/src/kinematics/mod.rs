@@ -8,6 +8,7 @@ pub mod dynamics;
 mod geometric_errors;
 pub mod paper_equations;
 mod rod_closure;
+mod rod_rotation;
 pub mod statics;
 mod workspace;
 
@@ -16,4 +17,5 @@ pub use delta::{wrap, Branch, DeltaKinematics, NoAssembly, Unreachable};
 pub use dynamics::{DeltaDynamics, PlatformMotion};
 pub use geometric_errors::{assemble, GeometricErrors};
 pub use rod_closure::RodClosure;
+pub use rod_rotation::{rod_rotation_matrix, rod_rotation_torque};
 pub use workspace::{check_point, WorkspacePoint, WorkspaceViolation};

@@ -81,4 +81,29 @@ impl DeltaMassModel {
         }
         DeltaMassModel { platform_kg, arms }
     }
+
+    /// What the lever-rule split leaves out of each arm's rods: their rotational inertia
+    /// about their cross axes, less what the two point masses carry
+    /// (m f (1 − f) L², f the centre of mass's share of the length L), summed over the
+    /// parallelogram's rods (kg m²; `kinematics/rod_rotation.rs`). Negative for slender
+    /// rods: an even split gives m L²/4, a uniform rod has m L²/12.
+    pub fn rods_missing_inertia_kg_m2(m: &Mechanism, g: &DeltaGeometry) -> [f64; 3] {
+        let mut out = [0.0; 3];
+        for (i, arm) in g.arms.iter().enumerate() {
+            for l in m.subtree(arm.upper_arm_link).into_iter().skip(1) {
+                let Some(c) = m.closures.iter().find(|c| c.link1 == l && c.link2 == g.platform_link) else { continue };
+                let link = &m.links[l];
+                let top: Point3<f64> = link.zero_pose.translation.vector.into();
+                let bottom = m.closure_anchor_world(l, &c.anchor1);
+                let (axis, length) = ((bottom - top).normalize(), (bottom - top).norm());
+                let com = link.zero_pose * link.inertial.com;
+                let f = ((com - top).dot(&axis) / length).clamp(0.0, 1.0);
+                let r = link.zero_pose.rotation.to_rotation_matrix();
+                let inertia = r.matrix() * link.inertial.inertia * r.matrix().transpose();
+                let cross = 0.5 * (inertia.trace() - axis.dot(&(inertia * axis)));
+                out[i] += cross - link.inertial.mass_kg * f * (1.0 - f) * length * length;
+            }
+        }
+        out
+    }
 }

@@ -51,11 +51,20 @@ pub struct Design {
     pub evaluations: usize,
 }
 
+/// Whole periods of the series. The shoulders' friction is a few per cent of the
+/// drives' current noise (1 % of full scale, 0.6 N m at the arm, against a Coulomb level
+/// of 0.15 N m), so its standard errors fall only as the square root of the periods:
+/// on the hidden machine of `tests/identify.rs` the Coulomb levels' go from 5–9 % of
+/// their value at 4 periods to 2–3 % at 32, and the viscous dampings' from 23–43 % to
+/// 8–16 % (docs/twin-your-machine.md). At 32 (a 64 s series) every Coulomb and static
+/// level there comes back within 10 %.
+pub const PERIODS: u32 = 32;
+
 /// The series' shape: harmonics, base frequency, periods; its reversals.
 pub fn base_spec(harmonics: usize) -> ExcitationSpec {
     ExcitationSpec {
         base_frequency_hz: 0.5,
-        periods: 4,
+        periods: PERIODS,
         sine_mm: vec![[0.0; 3]; harmonics],
         cosine_mm: vec![[0.0; 3]; harmonics],
         fade_s: 0.5,

@@ -21,26 +21,51 @@ pub const CROSSING_S: f64 = 0.03;
 pub const SIDE_SAMPLES: usize = 50;
 
 /// Arm i's fit [k, kα, c, k δ_home], from the gear torques `tau_c`; Err why not.
+///
+/// Which samples are in contact, and on which side, is first read from the torque, then
+/// (from that fit's play and homing twist) from the twist itself, twice. The torque
+/// carries the drive's current noise, and choosing rows by the noisy target biases least
+/// squares (a torque just above the threshold is more often noise up than down); the
+/// twist comes from the encoders, whose noise is a hundredth of it.
 pub fn fit(m: &Measurements, arm: usize, tau_c: &[f64]) -> Result<Fit, String> {
     if !m.arm_encoder {
         return Err("the logs carry no arm encoder, so the gear's twist is not measured".into());
     }
     let s = &m.arms[arm];
+    let twist: Vec<f64> = (0..m.samples).map(|k| s.motor_theta[k] - s.theta[k]).collect();
+    let sign: Vec<f64> = tau_c.iter().map(|t| t.signum()).collect();
+    let contact: Vec<bool> = tau_c.iter().map(|t| t.abs() >= CONTACT_NM).collect();
+    let mut fit = fit_on(m, arm, tau_c, &twist, &sign, &contact)?;
+    for _ in 0..2 {
+        let (k, half, home) = (fit.params[0], fit.params[1] / fit.params[0], fit.params[3] / fit.params[0]);
+        if !(k > 0.0 && half >= 0.0) {
+            break;
+        }
+        let sign: Vec<f64> = twist.iter().map(|d| (d + home).signum()).collect();
+        let contact: Vec<bool> = twist.iter().map(|d| (d + home).abs() - half >= CONTACT_NM / k).collect();
+        fit = fit_on(m, arm, tau_c, &twist, &sign, &contact)?;
+    }
+    Ok(fit)
+}
+
+/// The fit on the samples surely in `contact`, at least [`CROSSING_S`] from a change of
+/// the side (`sign`) they press on.
+fn fit_on(m: &Measurements, arm: usize, tau_c: &[f64], twist: &[f64], sign: &[f64], contact: &[bool]) -> Result<Fit, String> {
+    let s = &m.arms[arm];
     let window = (CROSSING_S / m.dt_s).ceil() as usize;
     let mut near = vec![false; m.samples];
     for k in 1..m.samples {
-        if tau_c[k].signum() != tau_c[k - 1].signum() {
+        if sign[k] != sign[k - 1] || contact[k] != contact[k - 1] {
             near[k.saturating_sub(window)..(k + window).min(m.samples)].iter_mut().for_each(|n| *n = true);
         }
     }
     let mut rows = Rows::new(4);
     let mut negative = 0usize;
     for k in 0..m.samples {
-        if tau_c[k].abs() >= CONTACT_NM && !near[k] && !s.capped[k] {
-            let twist = s.motor_theta[k] - s.theta[k];
+        if contact[k] && !near[k] && !s.capped[k] {
             let twist_rate = s.motor_rate[k] - s.rate[k];
-            rows.push(&[twist, -tau_c[k].signum(), twist_rate, 1.0], tau_c[k]);
-            negative += usize::from(tau_c[k] < 0.0);
+            rows.push(&[twist[k], -sign[k], twist_rate, 1.0], tau_c[k]);
+            negative += usize::from(sign[k] < 0.0);
         }
     }
     let fewer = negative.min(rows.len() - negative);

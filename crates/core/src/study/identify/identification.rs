@@ -13,8 +13,9 @@
 use serde::{Deserialize, Serialize};
 
 use super::least_squares::Fit;
-use super::measurements::{decay, Filtering, Measurements};
+use super::measurements::{Filtering, Measurements};
 use super::refinement::{refine, set_value, value_of, Parameter, Refinement, REFINED_KEYS};
+use super::winding::Winding;
 use super::{electrical, gear, rigid_body};
 use crate::config::Scenario;
 use crate::error::{Error, Result};
@@ -60,6 +61,13 @@ pub struct Identification {
     pub refinement: Option<Refinement>,
 }
 
+/// The rods' rotational inertia that the closed form leaves out (reported, never kept:
+/// no `[plant]` key carries it).
+pub const ROD_INERTIA_KEY: &str = "rod_rotational_inertia_kg_m2";
+
+/// The most times the windings' fit is repeated at its own estimate.
+const WINDING_ROUNDS: usize = 5;
+
 /// Above this, two estimates are reported as hard to tell apart.
 const CORRELATED: f64 = 0.9;
 
@@ -73,13 +81,23 @@ pub fn identify(model: &DeltaModel, known_payload_kg: f64, logs: &[MachineLog]) 
     // the scales are of the URDF's values, whatever the scenario's controllers know
     let drawn = model.drawn_mechanism();
     let actuators = &drawn.actuators;
-    let mut measurements = Vec::new();
-    for log in logs {
-        let filtering = Filtering::default_for(log.header.sample_rate_hz);
-        let h = 1.0 / log.header.sample_rate_hz;
-        let decays = [0, 1, 2].map(|i| decay(h, actuators[i].motor.resistance_ohm, actuators[i].motor.inductance_h));
-        measurements.push(Measurements::of(log, filtering, decays, cap_currents(actuators))?);
-    }
+    // every log's samples end to end, read with each winding's (R, K_e) as given
+    let measure = |windings: [(f64, f64); 3]| -> Result<Measurements> {
+        let each = logs
+            .iter()
+            .map(|log| {
+                let h = 1.0 / log.header.sample_rate_hz;
+                let w = [0, 1, 2].map(|i| Winding {
+                    h,
+                    resistance_ohm: windings[i].0,
+                    inductance_h: actuators[i].motor.inductance_h,
+                    back_emf_v_s_per_rad: windings[i].1 * actuators[i].gearhead.ratio,
+                });
+                Measurements::of(log, Filtering::default_for(log.header.sample_rate_hz), w, cap_currents(actuators))
+            })
+            .collect::<Result<Vec<_>>>()?;
+        Ok(merge(&each))
+    };
     let mut plant = PlantSection::default();
     let mut estimates = Vec::new();
     let mut residuals = Vec::new();
@@ -93,11 +111,24 @@ pub fn identify(model: &DeltaModel, known_payload_kg: f64, logs: &[MachineLog]) 
             .to_string(),
     ];
 
-    // 1. the windings, over every log's samples
-    let merged = merge(&measurements);
+    // 1. the windings, over every log's samples. What the current did between samples
+    // depends on the winding's time constant L/R, so the fit is repeated at its own
+    // estimate until R and K_e settle (a fixed point reached in two or three rounds).
+    let mut windings = [0, 1, 2].map(|i| (actuators[i].motor.resistance_ohm, actuators[i].motor.back_emf_v_s_per_rad));
+    let mut merged = measure(windings)?;
+    let mut fits = [0, 1, 2].map(|i| electrical::fit(&merged, actuators, i));
+    for _ in 0..WINDING_ROUNDS {
+        let next = [0, 1, 2].map(|i| fits[i].as_ref().map_or(windings[i], |f| (f.params[0], f.params[1])));
+        if (0..3).all(|i| (next[i].0 / windings[i].0 - 1.0).abs() < 1e-7 && (next[i].1 / windings[i].1 - 1.0).abs() < 1e-7) {
+            break;
+        }
+        windings = next;
+        merged = measure(windings)?;
+        fits = [0, 1, 2].map(|i| electrical::fit(&merged, actuators, i));
+    }
     let mut torque_constant = [0, 1, 2].map(|i| actuators[i].motor.torque_constant_nm_per_a);
-    for i in 0..3 {
-        match electrical::fit(&merged, actuators, i) {
+    for (i, fit) in fits.into_iter().enumerate() {
+        match fit {
             Some(fit) => {
                 let m = &actuators[i].motor;
                 let (r, ke) = (fit.params[0], fit.params[1]);
@@ -178,17 +209,30 @@ pub fn identify(model: &DeltaModel, known_payload_kg: f64, logs: &[MachineLog]) 
         estimates.push(estimate("viscous_damping_scale", i, fv / f.viscous_nm_s_per_rad, se[4 + i] / f.viscous_nm_s_per_rad));
         estimates.push(estimate("coulomb_friction_scale", i, coulomb, se[7 + i] / f.coulomb_nm));
         if let Some(s) = f.stribeck {
-            // the true static level is static_nm × coulomb scale × static scale
-            let fs = fc + dfs;
-            let static_scale = fs / (s.static_nm * coulomb);
-            let fs_se =
-                (se[7 + i].powi(2) + se[10 + i].powi(2) + 2.0 * fit.correlation[(7 + i, 10 + i)] * se[7 + i] * se[10 + i]).max(0.0).sqrt();
+            // the true static level is static_nm × coulomb scale × static scale, so the
+            // static scale is the ratio (F_c + ΔF_s)/F_c against the drawn one; its
+            // standard error by the delta method, with F_c's own and their covariance
+            let ratio = f.coulomb_nm / s.static_nm;
+            let static_scale = ratio * (1.0 + dfs / fc);
+            let (d_dfs, d_fc) = (ratio / fc, -ratio * dfs / (fc * fc));
+            let static_se = (d_dfs * d_dfs * se[10 + i].powi(2)
+                + d_fc * d_fc * se[7 + i].powi(2)
+                + 2.0 * d_dfs * d_fc * fit.correlation[(7 + i, 10 + i)] * se[7 + i] * se[10 + i])
+                .max(0.0)
+                .sqrt();
             plant.static_friction_scale.set_arm(i, static_scale);
             plant.stribeck_velocity_scale.set_arm(i, stribeck[i] / s.velocity_rad_s);
-            estimates.push(estimate("static_friction_scale", i, static_scale, fs_se / (s.static_nm * coulomb)));
+            estimates.push(estimate("static_friction_scale", i, static_scale, static_se));
             estimates.push(estimate("stribeck_velocity_scale", i, stribeck[i] / s.velocity_rad_s, stribeck_se[i] / s.velocity_rad_s));
         }
     }
+    let rods = rigid_body::ROD_INERTIA;
+    estimates.push(Estimate { key: ROD_INERTIA_KEY.into(), arm: None, value: p[rods], std_error: se[rods], kept: false });
+    not_identified.push(format!(
+        "{ROD_INERTIA_KEY}: the rods' rotational inertia the closed-form model leaves out, {:.5} ± {:.5} kg m² per parallelogram, \
+         fitted so that it does not bend the masses; the URDF's rods carry it, no [plant] key does",
+        p[rods], se[rods]
+    ));
     residuals.push(("mechanism (N m)".into(), fit.rms, fit.condition));
     let names: Vec<String> = (1..=3)
         .map(|j| format!("upper_arm_mass_scale[{j}]"))
@@ -198,6 +242,7 @@ pub fn identify(model: &DeltaModel, known_payload_kg: f64, logs: &[MachineLog]) 
                 .iter()
                 .flat_map(|k| (1..=3).map(move |i| format!("{k}[{i}]"))),
         )
+        .chain([ROD_INERTIA_KEY.to_string()])
         .collect();
     let correlated = correlated_pairs(&fit, &names);
     screen(&mut plant, &mut estimates, &mut not_identified);

@@ -5,6 +5,7 @@
 //! standard errors mean what they say (Gautier 1997's "parallel decimation").
 
 use super::filter::{derivative, ZeroPhaseLowPass};
+use super::winding::Winding;
 use crate::error::Result;
 use crate::machine_log::{columns, MachineLog};
 use crate::plant::EncoderLocation;
@@ -34,8 +35,7 @@ pub struct Electrical {
     pub voltage: Vec<f64>,
     /// The sample's current in the interval's exact solution: (i₊ − a i) / (1 − a).
     pub driven_current: Vec<f64>,
-    /// The motor speed at the output at the interval's end, which the current has
-    /// followed (its time constant L/R is a fraction of a sample).
+    /// The output speed the interval's back-EMF term takes (`winding.rs`).
     pub speed: Vec<f64>,
     /// The raw samples, to leave out saturated ones.
     pub raw_voltage: Vec<f64>,
@@ -70,16 +70,11 @@ impl Filtering {
     }
 }
 
-/// The current's decay over one sample, e^(−h R / L), for arm i's winding.
-pub fn decay(h: f64, resistance_ohm: f64, inductance_h: f64) -> f64 {
-    (-h * resistance_ohm / inductance_h).exp()
-}
-
 impl Measurements {
-    /// `decays[i]`: the current's decay over a sample for arm i (the electrical terms
-    /// need it); `cap_current_a[i]`: the current above which arm i's torque may be capped.
+    /// `windings[i]`: arm i's winding, which says what the current did between samples;
+    /// `cap_current_a[i]`: the current above which arm i's torque may be capped.
     /// The first and last `edge` samples are dropped (the filters' ends).
-    pub fn of(log: &MachineLog, filtering: Filtering, decays: [f64; 3], cap_current_a: [f64; 3]) -> Result<Self> {
+    pub fn of(log: &MachineLog, filtering: Filtering, windings: [Winding; 3], cap_current_a: [f64; 3]) -> Result<Self> {
         let motor = log.encoder(EncoderLocation::Motor).ok_or_else(|| {
             log.lacks(&columns::axes(columns::MOTOR_COUNTS)[0], "identification needs the motor encoder (the gear's input side)")
         })?;
@@ -102,18 +97,21 @@ impl Measurements {
             };
             let (m_rate, a_rate) = (derivative(&m, dt), derivative(&a, dt));
             let raw_current: Vec<f64> = current.iter().map(|s| s[i]).collect();
-            // a sample's current ends the interval before it, and the torque over the
-            // interval after it follows the next sample's: the torque at a sample is the mean
-            let torque_current: Vec<f64> = (0..n).map(|k| 0.5 * (raw_current[k] + raw_current[(k + 1).min(n - 1)])).collect();
+            let w = windings[i];
+            let next = |k: usize| (k + 1).min(n - 1);
+            // the mean current over the interval after each sample; a sample's central
+            // differences span the intervals either side of it, so its torque is their mean
+            let interval: Vec<f64> =
+                (0..n).map(|k| w.mean_current(raw_current[k], raw_current[next(k)], m_rate[k], m_rate[next(k)])).collect();
+            let torque_current: Vec<f64> = (0..n).map(|k| 0.5 * (interval[k.saturating_sub(1)] + interval[k])).collect();
             let electrical = log.voltage_v.as_ref().map(|v| {
                 let raw_voltage: Vec<f64> = v.iter().map(|s| s[i]).collect();
-                let d = decays[i];
-                let driven: Vec<f64> = (0..n).map(|k| (raw_current[(k + 1).min(n - 1)] - d * raw_current[k]) / (1.0 - d)).collect();
-                let next_speed: Vec<f64> = (0..n).map(|k| m_rate[(k + 1).min(n - 1)]).collect();
+                let driven: Vec<f64> = (0..n).map(|k| w.driven_current(raw_current[k], raw_current[next(k)])).collect();
+                let speed: Vec<f64> = (0..n).map(|k| w.effective_speed(m_rate[k], m_rate[next(k)])).collect();
                 Electrical {
                     voltage: pick(&filter.apply(&raw_voltage)),
                     driven_current: pick(&filter.apply(&driven)),
-                    speed: pick(&next_speed),
+                    speed: pick(&speed),
                     raw_voltage: pick(&raw_voltage),
                     raw_current: pick(&raw_current),
                 }

@@ -14,10 +14,11 @@ mod measurements;
 mod refinement;
 mod rigid_body;
 mod study;
+mod winding;
 
 pub use design::{design, Design, DesignLimits};
 pub use filter::ZeroPhaseLowPass;
-pub use identification::{identify, Correlated, Estimate, Identification};
+pub use identification::{identify, Correlated, Estimate, Identification, ROD_INERTIA_KEY};
 pub use least_squares::{condition, solve, Fit, Rows};
 pub use refinement::{RapierCheck, Refined, Refinement, REFINED_KEYS};
 pub use study::{over_plants, IdentifyStudy, KeyErrors, PlantResult};

@@ -11,7 +11,7 @@
 //! free run), and the candidate is judged on every logged output at once, the
 //! encoders and the drive's current, each in units of its own noise.
 //!
-//! The analytic engine is the simulator (a 57 s experiment in half a second); when the
+//! The analytic engine is the simulator (the 113.5 s experiment in about half a second); when the
 //! scenario's engine is rapier, rapier checks the winner, and the least squares' values
 //! stay if the refined ones do not follow the log more closely there.
 //!

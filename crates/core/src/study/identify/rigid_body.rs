@@ -11,12 +11,18 @@
 //! solved for at each ω_s, and ω_s minimizes what they leave.
 //!
 //! Columns: Δs₁..₃ (upper-arm mass scale − 1), m_L (payload, kg), F_v₁..₃, F_c₁..₃,
-//! (F_s − F_c)₁..₃. Samples of an arm slower than [`SLIDING_RAD_S`] are left out of its
-//! row: there the bristles stick and the sliding curve does not hold.
+//! (F_s − F_c)₁..₃, and ΔI, the rods' rotational inertia the closed form leaves out
+//! (`kinematics/rod_rotation.rs`; kg m² per parallelogram, the same on every arm). A
+//! machine whose rods are as the closed form has them (the analytic engine) gives
+//! ΔI ≈ 0; real rods (rapier's) give their own, and without the column the masses would
+//! absorb it (6–9 % high on rapier, docs/twin-your-machine.md).
+//!
+//! Samples of an arm slower than [`SLIDING_RAD_S`] are left out of its row: there the
+//! bristles stick and the sliding curve does not hold.
 
 use super::least_squares::{solve, Fit, Rows};
 use super::measurements::Measurements;
-use crate::kinematics::DeltaDynamics;
+use crate::kinematics::{rod_rotation_torque, DeltaDynamics};
 use crate::model::DeltaModel;
 use crate::plant::{PlantSection, TruePlant};
 
@@ -28,7 +34,10 @@ use crate::plant::{PlantSection, TruePlant};
 pub const SLIDING_RAD_S: f64 = 2e-3;
 pub const REVERSAL_S: f64 = 0.02;
 
-pub const COLUMNS: usize = 13;
+pub const COLUMNS: usize = 14;
+
+/// The rods' rotational-inertia column.
+pub const ROD_INERTIA: usize = 13;
 
 /// One arm's equation at one sample, without its Stribeck column.
 #[derive(Debug, Clone)]
@@ -81,6 +90,7 @@ pub fn rows(m: &Measurements, columns: &ColumnDynamics, tau: &[[f64; 3]]) -> Vec
         let Some(base) = nominal.inverse(&theta, &rate, &acc) else { continue };
         let Some(per_arm) = scaled.iter().map(|d| d.inverse(&theta, &rate, &acc)).collect::<Option<Vec<_>>>() else { continue };
         let Some(payload) = heavier.inverse(&theta, &rate, &acc) else { continue };
+        let Some(rods) = rod_rotation_torque(nominal, &theta, &rate, &acc) else { continue };
         for i in 0..3 {
             if rate[i].abs() < SLIDING_RAD_S.max(REVERSAL_S * acc[i].abs()) || m.arms[i].capped.get(k).copied().unwrap_or(false) {
                 continue;
@@ -92,6 +102,7 @@ pub fn rows(m: &Measurements, columns: &ColumnDynamics, tau: &[[f64; 3]]) -> Vec
             c[3] = payload[i] - base[i];
             c[4 + i] = rate[i];
             c[7 + i] = rate[i].signum();
+            c[ROD_INERTIA] = rods[i];
             out.push(Row { arm: i, rate: rate[i], columns: c, target: tau[i] - base[i] });
         }
     }

@@ -10,12 +10,13 @@
 use rayon::prelude::*;
 use serde::Serialize;
 
-use super::identification::{identify, Estimate};
+use super::identification::{identify, Estimate, ROD_INERTIA_KEY};
 use crate::config::Scenario;
 use crate::error::{Error, Result};
 use crate::machine_log::MachineLog;
 use crate::model::DeltaModel;
-use crate::plant::PlantSection;
+use crate::plant::{Engine, PlantSection};
+use crate::robot::DeltaMassModel;
 use crate::sim::{CancelToken, LogRecorder};
 use crate::study::sampling::{Method, Sampler};
 use crate::study::sweep::Spread;
@@ -85,10 +86,24 @@ fn one_plant(mut one: Scenario, model: &DeltaModel, refine: bool, cancel: &Cance
         .estimates
         .into_iter()
         .map(|e| {
-            let t = truth(&one.plant, &e.key, e.arm);
+            let t = match e.key == ROD_INERTIA_KEY {
+                true => rods_missing_inertia(model, &one),
+                false => truth(&one.plant, &e.key, e.arm),
+            };
             (e, t)
         })
         .collect())
+}
+
+/// The rods' rotational inertia the closed form leaves out on `one`'s true plant, per
+/// parallelogram (the mean of the arms'): the URDF's on rapier, none on the analytic
+/// engine (which is the closed form).
+fn rods_missing_inertia(model: &DeltaModel, one: &Scenario) -> f64 {
+    if one.physics.engine == Engine::Analytic {
+        return 0.0;
+    }
+    let t = crate::plant::TruePlant::new(model, one.payload_kg, &one.plant);
+    DeltaMassModel::rods_missing_inertia_kg_m2(&t.mechanism, &model.geometry).iter().sum::<f64>() / 3.0
 }
 
 /// `n` plants of `spread` (seeded by `seed`), on `jobs` threads; `refine`: each
