@@ -107,3 +107,21 @@ impl DeltaMassModel {
         out
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The shipped rods: 0.074 kg over 0.8 m, 0.00714706 kg m² about their cross axes at
+    /// the centre of mass, which sits at mid-length, so the split carries m L²/4 of each.
+    #[test]
+    fn the_shipped_rods_miss_their_cross_inertia_less_the_even_splits() {
+        let path = std::path::Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/../../models/delta.urdf"));
+        let model = crate::model::DeltaModel::load(path).unwrap();
+        let missing = DeltaMassModel::rods_missing_inertia_kg_m2(&model.mechanism, &model.geometry);
+        let per_rod = 0.00714706266666667 - 0.074 * 0.8 * 0.8 / 4.0;
+        for m in missing {
+            assert!((m - 2.0 * per_rod).abs() < 1e-9, "{m} against {}", 2.0 * per_rod);
+        }
+    }
+}
