@@ -49,7 +49,8 @@ pub fn fit(m: &Measurements, arm: usize, tau_c: &[f64]) -> Result<Fit, String> {
 }
 
 /// The fit on the samples surely in `contact`, at least [`CROSSING_S`] from a change of
-/// the side (`sign`) they press on.
+/// the side (`sign`) they press on or of their contact (a crossing of the play, or a
+/// bounce off its end: events the filter smears).
 fn fit_on(m: &Measurements, arm: usize, tau_c: &[f64], twist: &[f64], sign: &[f64], contact: &[bool]) -> Result<Fit, String> {
     let s = &m.arms[arm];
     let window = (CROSSING_S / m.dt_s).ceil() as usize;
