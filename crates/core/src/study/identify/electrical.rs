@@ -56,5 +56,41 @@ pub fn fit(m: &Measurements, actuators: &[ActuatorSpec], arm: usize) -> Option<F
         }
         fit = solve_on(&samples)?;
     }
+    compensate_noisy_current(&mut fit, &samples);
     Some(fit)
+}
+
+/// The driven current is a column of the regression and carries the drive's current
+/// noise, which least squares reads as a weaker resistance (errors in variables: the
+/// estimate is attenuated by the noise's share of the column's variance). The bias is
+/// taken out by bias-compensated least squares, (XᵀX − n σ² e₁e₁ᵀ) p = Xᵀy (T.
+/// Söderström, "Errors-in-variables methods in system identification", Automatica 43(6),
+/// 2007), with the column's noise σ² read off the fit's own residual, which that noise
+/// makes (σ² = s²/R², repeated at the compensated R). The voltage, the controller's
+/// command, and the speed, from the encoder, are taken as exact. The standard errors
+/// stay the least squares'.
+fn compensate_noisy_current(fit: &mut Fit, samples: &[([f64; 2], f64)]) {
+    let n = samples.len() as f64;
+    let (mut xx, mut xy) = ([[0.0; 2]; 2], [0.0; 2]);
+    for (x, y) in samples {
+        for i in 0..2 {
+            xy[i] += x[i] * y;
+            for j in 0..2 {
+                xx[i][j] += x[i] * x[j];
+            }
+        }
+    }
+    let mut p = [fit.params[0], fit.params[1]];
+    for _ in 0..3 {
+        let s2 = samples.iter().map(|(x, y)| (y - p[0] * x[0] - p[1] * x[1]).powi(2)).sum::<f64>() / n;
+        let noise = s2 / (p[0] * p[0]);
+        let a = [[xx[0][0] - n * noise, xx[0][1]], [xx[1][0], xx[1][1]]];
+        let det = a[0][0] * a[1][1] - a[0][1] * a[1][0];
+        if !(det.is_finite() && det > 0.0) {
+            return;
+        }
+        p = [(a[1][1] * xy[0] - a[0][1] * xy[1]) / det, (a[0][0] * xy[1] - a[1][0] * xy[0]) / det];
+    }
+    fit.params[0] = p[0];
+    fit.params[1] = p[1];
 }
