@@ -94,3 +94,35 @@ fn compensate_noisy_current(fit: &mut Fit, samples: &[([f64; 2], f64)]) {
     fit.params[0] = p[0];
     fit.params[1] = p[1];
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A winding R = 0.35 Ω, K_e N = 2.7 V s/rad, its current column noisy (σ 0.5 A on a
+    /// ±5 A uniform signal, 3 % of its variance): least squares reads R 3 % low, the
+    /// compensated fit within 0.5 %.
+    #[test]
+    fn the_current_columns_noise_is_compensated() {
+        let mut state = 7u64;
+        let mut uniform = || {
+            state = state.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            (state >> 11) as f64 / (1u64 << 53) as f64
+        };
+        let mut samples = Vec::new();
+        for _ in 0..20_000 {
+            let (current, speed) = (10.0 * uniform() - 5.0, 4.0 * uniform() - 2.0);
+            let noise = 0.5 * (-2.0 * uniform().max(1e-300).ln()).sqrt() * (std::f64::consts::TAU * uniform()).cos();
+            samples.push(([current + noise, speed], 0.35 * current + 2.7 * speed));
+        }
+        let mut rows = Rows::new(2);
+        for (x, y) in &samples {
+            rows.push(x, *y);
+        }
+        let mut fit = solve(&rows).unwrap();
+        assert!(fit.params[0] < 0.35 * 0.98, "least squares: {}", fit.params[0]);
+        compensate_noisy_current(&mut fit, &samples);
+        assert!((fit.params[0] / 0.35 - 1.0).abs() < 0.005, "compensated: {}", fit.params[0]);
+        assert!((fit.params[1] / 2.7 - 1.0).abs() < 0.005, "compensated: {}", fit.params[1]);
+    }
+}
