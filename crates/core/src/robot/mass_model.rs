@@ -46,15 +46,10 @@ impl DeltaMassModel {
             let mut elbow_kg = 0.0;
             for l in m.subtree(arm.upper_arm_link).into_iter().skip(1) {
                 let mass = m.links[l].inertial.mass_kg;
-                match m.closures.iter().find(|c| c.link1 == l && c.link2 == g.platform_link) {
-                    Some(c) => {
-                        // split the rod between its top joint and its closure anchor by lever rule
-                        let top: Point3<f64> = m.links[l].zero_pose.translation.vector.into();
-                        let bottom = m.closure_anchor_world(l, &c.anchor1);
-                        let com = m.links[l].zero_pose * m.links[l].inertial.com;
-                        let f = ((com - top).dot(&(bottom - top)) / (bottom - top).norm_squared()).clamp(0.0, 1.0);
-                        platform_kg += f * mass;
-                        elbow_kg += (1.0 - f) * mass;
+                match RodSplit::of(m, g, l) {
+                    Some(rod) => {
+                        platform_kg += rod.lower_share * mass;
+                        elbow_kg += (1.0 - rod.lower_share) * mass;
                     }
                     None => elbow_kg += mass,
                 }
@@ -91,20 +86,39 @@ impl DeltaMassModel {
         let mut out = [0.0; 3];
         for (i, arm) in g.arms.iter().enumerate() {
             for l in m.subtree(arm.upper_arm_link).into_iter().skip(1) {
-                let Some(c) = m.closures.iter().find(|c| c.link1 == l && c.link2 == g.platform_link) else { continue };
+                let Some(rod) = RodSplit::of(m, g, l) else { continue };
                 let link = &m.links[l];
-                let top: Point3<f64> = link.zero_pose.translation.vector.into();
-                let bottom = m.closure_anchor_world(l, &c.anchor1);
-                let (axis, length) = ((bottom - top).normalize(), (bottom - top).norm());
-                let com = link.zero_pose * link.inertial.com;
-                let f = ((com - top).dot(&axis) / length).clamp(0.0, 1.0);
+                let (axis, length) = (rod.span.normalize(), rod.span.norm());
                 let r = link.zero_pose.rotation.to_rotation_matrix();
                 let inertia = r.matrix() * link.inertial.inertia * r.matrix().transpose();
                 let cross = 0.5 * (inertia.trace() - axis.dot(&(inertia * axis)));
+                let f = rod.lower_share;
                 out[i] += cross - link.inertial.mass_kg * f * (1.0 - f) * length * length;
             }
         }
         out
+    }
+}
+
+/// A rod closed onto the platform, split by the lever rule between its top joint and its
+/// closure anchor.
+struct RodSplit {
+    /// Top joint to closure anchor, at the zero pose (m).
+    span: Vector3<f64>,
+    /// The share of its mass that goes to the platform end: where its centre of mass
+    /// lies along the span.
+    lower_share: f64,
+}
+
+impl RodSplit {
+    /// Link `l` as such a rod, or None if it closes onto nothing.
+    fn of(m: &Mechanism, g: &DeltaGeometry, l: usize) -> Option<Self> {
+        let c = m.closures.iter().find(|c| c.link1 == l && c.link2 == g.platform_link)?;
+        let top: Point3<f64> = m.links[l].zero_pose.translation.vector.into();
+        let bottom = m.closure_anchor_world(l, &c.anchor1);
+        let com = m.links[l].zero_pose * m.links[l].inertial.com;
+        let span = bottom - top;
+        Some(RodSplit { span, lower_share: ((com - top).dot(&span) / span.norm_squared()).clamp(0.0, 1.0) })
     }
 }
 
