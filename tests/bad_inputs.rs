@@ -16,6 +16,7 @@ const CASES: &[(&str, &[&str])] = &[
     ("unknown_key.toml", &["unknown_key.toml", "line 7", "duraton", "unknown field"]),
     ("wrong_type.toml", &["wrong_type.toml", "controller.pid.kd", "invalid type"]),
     ("dt_zero.toml", &["dt_zero.toml", "physics.dt_s", "must be in (0, 0.02]"]),
+    ("contact_step_zero.toml", &["contact_step_zero.toml", "physics.contact_step_s", "must be in [1e-6, 0.02]"]),
     ("negative_payload.toml", &["negative_payload.toml", "payload_kg", ">= 0"]),
     ("gain_nan.toml", &["gain_nan.toml", "controller.pid.ki", "finite"]),
     ("control_above_physics.toml", &["control_above_physics.toml", "control.rate_hz", "above the physics rate"]),

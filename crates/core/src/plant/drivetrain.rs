@@ -17,9 +17,9 @@
 //! one of two couplings (`[physics] gear_coupling`, [`GearCoupling`]):
 //!
 //! - **multirate** (the default): the physics step is cut into sub-steps of at most
-//!   [`MAX_CONTACT_STEP_S`] (20 at 1 ms), in which the three motor sides, their motors
-//!   (so the back-EMF follows a bounce) and a stand-in for the arms advance together by
-//!   symplectic Euler. The stand-in is the arms' own dynamics linearized over the step:
+//!   `[physics] contact_step_s` (default [`DEFAULT_CONTACT_STEP_S`], 20 at 1 ms), in
+//!   which the three motor sides, their motors (so the back-EMF follows a bounce) and a
+//!   stand-in for the arms advance together by symplectic Euler. The stand-in is the arms' own dynamics linearized over the step:
 //!   the true mechanism's mass matrix at the step's start (Codourey's closed form, which
 //!   couples the arms through the platform) and the rest of their acceleration (gravity,
 //!   rods, friction, loads) as the last step showed it. The mechanism takes each gear's
@@ -47,11 +47,14 @@ use serde::{Deserialize, Serialize};
 
 use crate::robot::GearCompliance;
 
-/// The longest sub-step of the contacts (s). The locked gear rings at 28 Hz and the
-/// contact against a free arm at about 50 Hz, so 50 µs resolves either to better than
-/// 0.01 % in frequency, at a cost (three joints × 20 scalar updates a millisecond) that
-/// does not show beside the mechanism's step.
-pub const MAX_CONTACT_STEP_S: f64 = 5e-5;
+/// The longest sub-step of the contacts by default (s, `[physics] contact_step_s`). The
+/// locked gear rings at 28 Hz and the contact against a free arm at about 50 Hz, so
+/// 50 µs resolves either to better than 0.01 % in frequency, at a cost (three joints ×
+/// 20 scalar updates a millisecond) that does not show beside the mechanism's step. The
+/// motors' windings are advanced in the same sub-steps with the back-EMF of each one's
+/// start, which leaves the currents a first-order error: about 0.1 % in a resistance
+/// identified from them (docs/twin-your-machine.md), a tenth of that at 5 µs.
+pub const DEFAULT_CONTACT_STEP_S: f64 = 5e-5;
 
 /// The arms as the gears see them over one physics step, linearized: their angles and
 /// rates at the step's start, the inverse of their mass matrix there, and the
@@ -78,18 +81,18 @@ impl Arms {
 pub enum GearCoupling {
     /// The gear's torque at the step's start, held over it.
     Held,
-    /// The contacts in sub-steps of at most `MAX_CONTACT_STEP_S`, with the motors and a
+    /// The contacts in sub-steps of at most `[physics] contact_step_s`, with the motors and a
     /// linearized stand-in for the arms; the mechanism takes the mean torque.
     #[default]
     Multirate,
 }
 
 impl GearCoupling {
-    /// The contact's sub-steps in a physics step of `h`.
-    pub fn sub_steps(self, h: f64) -> usize {
+    /// The contact's sub-steps in a physics step of `h`, each at most `contact_step_s`.
+    pub fn sub_steps(self, h: f64, contact_step_s: f64) -> usize {
         match self {
             GearCoupling::Held => 1,
-            GearCoupling::Multirate => ((h / MAX_CONTACT_STEP_S).ceil() as usize).max(1),
+            GearCoupling::Multirate => ((h / contact_step_s).ceil() as usize).max(1),
         }
     }
 }
@@ -187,11 +190,12 @@ impl GearTrain {
     }
 
     /// One physics step of `h` against an arm held at `arm_theta` (a bench's locked
-    /// output), in `coupling`'s sub-steps; returns the mean coupling torque.
+    /// output), in `coupling`'s sub-steps at the default contact step; returns the mean
+    /// coupling torque.
     pub fn step_locked(&mut self, motor_nm: f64, arm_theta: f64, h: f64, coupling: GearCoupling) -> f64 {
         let mut one = [Drivetrain::Compliant(*self), Drivetrain::Rigid, Drivetrain::Rigid];
         let locked = Arms::locked([arm_theta, 0.0, 0.0]);
-        let tau = transmit(&mut one, &locked, h, coupling.sub_steps(h), &mut |_, _, _| motor_nm)[0];
+        let tau = transmit(&mut one, &locked, h, coupling.sub_steps(h, DEFAULT_CONTACT_STEP_S), &mut |_, _, _| motor_nm)[0];
         if let Drivetrain::Compliant(g) = one[0] {
             *self = g;
         }

@@ -37,7 +37,7 @@ impl ImpactSubsteps {
             impact: physics.impact_substeps.max(physics.substeps),
             torque_rate_nm_per_s: physics.impact_torque_rate_nm_per_s,
         };
-        let multirate = physics.gear_coupling.sub_steps(physics.dt_s) > 1;
+        let multirate = physics.gear_coupling.sub_steps(physics.dt_s, physics.contact_step_s) > 1;
         (compliant && multirate && schedule.impact > schedule.base).then_some(schedule)
     }
 

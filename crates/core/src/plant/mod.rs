@@ -31,7 +31,7 @@ pub use delay::MeasurementDelay;
 pub use delta_io::DeltaIo;
 pub use delta_plant::DeltaPlant;
 pub use deviations::{DrivetrainModel, PerArm, PlantSection};
-pub use drivetrain::{transmit, Arms, Drivetrain, GearCoupling, GearTrain, MAX_CONTACT_STEP_S};
+pub use drivetrain::{transmit, Arms, Drivetrain, GearCoupling, GearTrain, DEFAULT_CONTACT_STEP_S};
 pub use encoder::{standard_normal, Encoder};
 pub use encoder_bank::{EncoderBank, EncoderReadings};
 pub use friction::{LuGre, ShoulderFriction};

@@ -60,6 +60,8 @@ pub struct PhysicsConfig {
     /// How each gear's contact couples to the mechanism over a step (`plant/drivetrain.rs`):
     /// `multirate` (the default: converges where the play is crossed fast) or `held`.
     pub gear_coupling: super::drivetrain::GearCoupling,
+    /// The longest sub-step of the multirate coupling's contacts and motors (s).
+    pub contact_step_s: f64,
     /// rapier's substeps in a step whose arm torque changed fast (a gear's impact), under
     /// the multirate coupling with a compliant gear (`plant/impact_substeps.rs`); never
     /// fewer than `substeps`.
@@ -85,6 +87,7 @@ impl Default for PhysicsConfig {
             merge_fixed_links: true,
             stabilization_iterations: 0,
             gear_coupling: super::drivetrain::GearCoupling::Multirate,
+            contact_step_s: super::drivetrain::DEFAULT_CONTACT_STEP_S,
             impact_substeps: 16,
             impact_torque_rate_nm_per_s: 500.0,
         }
@@ -97,6 +100,9 @@ impl PhysicsConfig {
         let bad = |k: &str, r: String| Err((k.to_string(), r));
         if !(self.dt_s > 0.0 && self.dt_s <= 0.02) {
             return bad("dt_s", format!("{} must be in (0, 0.02] s", self.dt_s));
+        }
+        if !(self.contact_step_s >= 1e-6 && self.contact_step_s <= 0.02) {
+            return bad("contact_step_s", format!("{} must be in [1e-6, 0.02] s", self.contact_step_s));
         }
         if self.substeps == 0 || self.substeps > 64 {
             return bad("substeps", format!("{} must be in 1..=64", self.substeps));

@@ -180,7 +180,7 @@ impl PlantSession {
                 None => Drivetrain::Rigid,
             }
         });
-        let gear_sub_steps = settings.physics.gear_coupling.sub_steps(settings.physics.dt_s);
+        let gear_sub_steps = settings.physics.gear_coupling.sub_steps(settings.physics.dt_s, settings.physics.contact_step_s);
         let compliant = !drivetrains.iter().all(Drivetrain::is_rigid);
         let arm_dynamics = (gear_sub_steps > 1 && compliant).then(|| {
             let rotors = [0, 1, 2].map(|i| truth.rotor_on_arm_kg_m2(i));
