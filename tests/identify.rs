@@ -32,6 +32,17 @@ torque_constant_scale = [0.95, 1.04, 0.98]
 winding_resistance_scale = [1.1, 1.15, 1.05]
 ";
 
+/// `scenario`'s text as the hidden machine: its deviations, and its motors' windings
+/// advanced in 5 µs sub-steps. At the default 50 µs each winding sees the back-EMF of a
+/// sub-step's start, which leaves the currents a first-order error: 0.11 / 0.06 / 0.17 %
+/// low in the resistances identified from them (6.1 / 2.6 / 9.4 standard errors); at
+/// 5 µs 0.015 / 0.008 / 0.030 % (docs/twin-your-machine.md). A log standing for a real
+/// machine is written converged.
+fn as_hidden_machine(text: &str) -> String {
+    assert!(text.contains("[physics]\n"), "the scenario has a [physics] table");
+    format!("{}{HIDDEN}", text.replacen("[physics]\n", "[physics]\ncontact_step_s = 5e-6\n", 1))
+}
+
 /// `scenario`'s text on the analytic engine (the model identification assumes), with the
 /// drives' current measured to 1 % of their 30 A full scale and both encoders logged.
 fn on_the_machine(text: &str) -> String {
@@ -70,6 +81,27 @@ fn within(report: &serde_json::Value, key: &str, truth: &[f64], tolerance: f64) 
     }
 }
 
+/// Each arm's (or the machine-wide) estimate of `key` within `sigmas` of its standard
+/// errors of `truth`; a key the fit left at nominal (`kept: false`, as a Stribeck
+/// velocity the data do not pin) is not an estimate.
+fn within_sigmas(report: &serde_json::Value, key: &str, truth: &[f64], sigmas: f64) {
+    for (i, t) in truth.iter().enumerate() {
+        let arm = (truth.len() == 3).then_some(i + 1);
+        let e = report["identification"]["estimates"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .find(|e| e["key"] == key && e["arm"].as_u64().map(|a| a as usize) == arm)
+            .unwrap();
+        let (v, se) = (e["value"].as_f64().unwrap(), e["std_error"].as_f64().unwrap());
+        assert!(
+            !e["kept"].as_bool().unwrap_or(true) || (v - t).abs() <= sigmas * se,
+            "{key} {arm:?}: {v} ± {se} against {t} ({:.1} σ)",
+            (v - t) / se
+        );
+    }
+}
+
 #[test]
 fn a_hidden_machine_is_identified_and_its_twin_follows_a_held_out_log() {
     let d = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("identify");
@@ -97,7 +129,7 @@ fn a_hidden_machine_is_identified_and_its_twin_follows_a_held_out_log() {
     let twin = d.join("excitation_twin.toml");
     std::fs::write(&twin, &exc_text).unwrap();
     let hidden = d.join("hidden.toml");
-    std::fs::write(&hidden, format!("{exc_text}{HIDDEN}")).unwrap();
+    std::fs::write(&hidden, as_hidden_machine(&exc_text)).unwrap();
     let log = d.join("excitation.csv");
     ok(bin().arg("run").arg(&hidden).arg("--log").arg(&log));
 
@@ -105,7 +137,7 @@ fn a_hidden_machine_is_identified_and_its_twin_follows_a_held_out_log() {
     let pass = std::fs::read_to_string(common::root().join("scenarios/cleaning_pass.toml")).unwrap();
     let pass = pass[..pass.find("[[disturbances]]").unwrap()].to_string() + &pass[pass.find("[outputs]").unwrap()..];
     let pass = pass.replace("compare = [\"pid\", \"fuzzy_pid\"]", "compare = [\"pid\"]");
-    let pass = format!("model = \"{}\"\n{}{HIDDEN}", common::root().join("models/delta.urdf").display(), on_the_machine(&pass));
+    let pass = as_hidden_machine(&format!("model = \"{}\"\n{}", common::root().join("models/delta.urdf").display(), on_the_machine(&pass)));
     let held = d.join("held_out.toml");
     std::fs::write(&held, pass).unwrap();
     let held_log = d.join("held_out.csv");
@@ -124,38 +156,42 @@ fn a_hidden_machine_is_identified_and_its_twin_follows_a_held_out_log() {
         .arg("--json")))
     .unwrap();
 
-    within(&report, "torque_constant_scale", &[0.95, 1.04, 0.98], 0.05);
-    within(&report, "winding_resistance_scale", &[1.1, 1.15, 1.05], 0.10);
-    within(&report, "backlash_scale", &[1.1, 0.9, 1.2], 0.05);
-    within(&report, "gear_stiffness_scale", &[0.9, 1.1, 1.05], 0.05);
-    within(&report, "upper_arm_mass_scale", &[1.08, 0.94, 1.05], 0.10);
-    within(&report, "unknown_payload_kg", &[0.4], 0.10);
+    // every identifiable key within 3 standard errors of the truth (the Stribeck
+    // velocities where kept), and within 5 % (the windings and the gears) or 10 % (the
+    // masses and the Coulomb and static levels) of it
+    let keys: [(&str, &[f64], f64); 10] = [
+        ("torque_constant_scale", &[0.95, 1.04, 0.98], 0.05),
+        ("winding_resistance_scale", &[1.1, 1.15, 1.05], 0.05),
+        ("backlash_scale", &[1.1, 0.9, 1.2], 0.05),
+        ("gear_stiffness_scale", &[0.9, 1.1, 1.05], 0.05),
+        ("upper_arm_mass_scale", &[1.08, 0.94, 1.05], 0.10),
+        ("unknown_payload_kg", &[0.4], 0.10),
+        ("coulomb_friction_scale", &[1.3, 0.8, 1.1], 0.10),
+        ("static_friction_scale", &[1.1, 0.95, 1.05], 0.10),
+        ("viscous_damping_scale", &[1.2, 0.85, 1.1], f64::INFINITY),
+        ("stribeck_velocity_scale", &[1.2, 0.9, 1.1], f64::INFINITY),
+    ];
+    for (key, truth, tolerance) in keys {
+        if tolerance.is_finite() {
+            within(&report, key, truth, tolerance);
+        }
+        within_sigmas(&report, key, truth, 3.0);
+    }
     // the analytic engine's rods are the closed form's: nothing is missing from them
     let (rods, rods_se) = value(&report, "rod_rotational_inertia_kg_m2", None);
     assert!(rods.abs() <= 3.0 * rods_se, "the rods' missing inertia on the analytic engine: {rods} ± {rods_se}");
-    within(&report, "coulomb_friction_scale", &[1.3, 0.8, 1.1], 0.10);
-    within(&report, "static_friction_scale", &[1.1, 0.95, 1.05], 0.10);
-    // the viscous dampings and Stribeck velocities are known to 8–48 % (one standard
-    // error) from this experiment at this current noise: each one kept is within 3 of them
-    for (key, truth) in [("viscous_damping_scale", [1.2, 0.85, 1.1]), ("stribeck_velocity_scale", [1.2, 0.9, 1.1])] {
-        for (i, t) in truth.iter().enumerate() {
-            let (v, se) = value(&report, key, Some(i + 1));
-            let kept = report["identification"]["estimates"]
-                .as_array()
-                .unwrap()
-                .iter()
-                .any(|e| e["key"] == key && e["arm"] == i + 1 && e["kept"].as_bool().unwrap());
-            assert!(!kept || (v - t).abs() <= 3.0 * se, "{key} of arm {}: {v} ± {se} against {t}", i + 1);
-        }
-    }
+    // the viscous dampings and Stribeck velocities are known to 6–9 % and 5–14 % (one
+    // standard error) from this experiment at this current noise, so their 10 % is not
+    // met on every draw (docs/twin-your-machine.md, "Not done yet")
 
     let v = &report["validation"];
     let (nominal, identified) = (v["nominal_rms_deg"].as_f64().unwrap(), v["identified_rms_deg"].as_f64().unwrap());
     assert!(identified * 5.0 <= nominal, "free run on the held-out log: nominal {nominal}°, identified {identified}°");
 
     // the output-error refinement on the same log: the simulations follow the log more
-    // closely than the least squares' machine, and the keys stay within their bounds
-    // (measured: cost 33.8 -> 6.3 noise units, masses within 1.6 %, payload 1.3 %)
+    // closely than the least squares' machine, the refined twin follows the held-out log
+    // no worse, and the keys stay within their bounds (measured: cost 7.49 -> 4.91 noise
+    // units, the held-out free run 0.00688° -> 0.00678°, masses within 0.2 %)
     let refined: serde_json::Value = serde_json::from_str(&ok(bin()
         .arg("identify")
         .arg(&log)
@@ -163,11 +199,14 @@ fn a_hidden_machine_is_identified_and_its_twin_follows_a_held_out_log() {
         .arg(&twin)
         .arg("--out")
         .arg(d.join("machine_refined.toml"))
+        .arg("--validate")
+        .arg(&held_log)
         .args(["--refine", "--json"])))
     .unwrap();
     let r = &refined["identification"]["refinement"];
-    assert!(r["kept"].as_bool().unwrap(), "{r}");
-    assert!(r["cost"].as_f64().unwrap() < 0.5 * r["start_cost"].as_f64().unwrap(), "{r}");
+    assert!(r["kept"].as_bool().unwrap() && r["cost"].as_f64().unwrap() < r["start_cost"].as_f64().unwrap(), "{r}");
+    let on_held_out = refined["validation"]["identified_rms_deg"].as_f64().unwrap();
+    assert!(on_held_out <= identified, "held-out free run: refined {on_held_out}°, least squares {identified}°");
     within(&refined, "backlash_scale", &[1.1, 0.9, 1.2], 0.05);
     within(&refined, "gear_stiffness_scale", &[0.9, 1.1, 1.05], 0.05);
     within(&refined, "upper_arm_mass_scale", &[1.08, 0.94, 1.05], 0.03);
@@ -184,7 +223,7 @@ fn a_hidden_machine_is_identified_and_its_twin_follows_a_held_out_log() {
     // the identified machine as the controllers' model, on the hidden machine: the paper
     // step's feedforward (statics, with Ki = 0) then carries the true load
     let step = std::fs::read_to_string(common::root().join("scenarios/paper_step.toml")).unwrap();
-    let step = format!("model = \"{}\"\n{}{HIDDEN}", common::root().join("models/delta.urdf").display(), on_the_machine(&step));
+    let step = as_hidden_machine(&format!("model = \"{}\"\n{}", common::root().join("models/delta.urdf").display(), on_the_machine(&step)));
     let step = step.replace("compare = [\"pid\", \"fuzzy_pid\"]", "compare = [\"pid\"]");
     let errors = |text: String, name: &str| -> Vec<(f64, f64)> {
         let path = d.join(name);
@@ -243,7 +282,7 @@ fn tuned_costs(d: &Path, machine: &Path) -> (f64, f64) {
             .replace("compare = [\"pid\", \"fuzzy_pid\"]", "compare = [\"pid\"]");
         std::fs::write(d.join(format!("tune_{e}_nominal.toml")), &text).unwrap();
         std::fs::write(d.join(format!("tune_{e}_identified.toml")), format!("machine = \"{}\"\n{text}", machine.display())).unwrap();
-        std::fs::write(d.join(format!("tune_{e}_true.toml")), format!("{text}{HIDDEN}")).unwrap();
+        std::fs::write(d.join(format!("tune_{e}_true.toml")), as_hidden_machine(&text)).unwrap();
     }
     let paper = std::fs::read_to_string(common::root().join("scenarios/tune_paper.toml")).unwrap();
     let tune_file = |on: &str| {

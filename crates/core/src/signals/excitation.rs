@@ -14,6 +14,14 @@
 //! The reversals then move the platform slowly along z, x and y and back, dwelling at
 //! each end: at these rates the joints cross zero speed slowly, so the shoulders' static
 //! friction and Stribeck dip show, which fast harmonics never dwell on.
+//!
+//! The sweeps last make the same strokes, longer, at a few faster speeds. A Fourier
+//! series' joint speed spends most of its time near its peaks, so its |θ̇| is nearly
+//! proportional to sgn θ̇ and the viscous and Coulomb levels trade against each other
+//! (correlation −0.9 on the 32-period series); strokes at speeds well above the
+//! Stribeck velocity and well below the series' peaks pin the Coulomb level, as the
+//! constant-speed friction maps of B. Armstrong-Hélouvry ("Control of machines with
+//! friction", Kluwer 1991, ch. 3) do.
 
 use nalgebra::Vector3;
 use serde::{Deserialize, Serialize};
@@ -41,6 +49,12 @@ pub struct ExcitationSpec {
     pub reversal_speed_mm_s: f64,
     /// The rest at each end of a stroke (s).
     pub dwell_s: f64,
+    /// The sweeps' stroke from home (mm) and their peak speeds (mm/s), one round of
+    /// strokes along z, x and y at each; none by default.
+    #[serde(default)]
+    pub sweep_mm: f64,
+    #[serde(default)]
+    pub sweep_speeds_mm_s: Vec<f64>,
 }
 
 impl ExcitationSpec {
@@ -53,19 +67,24 @@ impl ExcitationSpec {
         self.periods as f64 / self.base_frequency_hz
     }
 
-    /// One stroke's time: a min-jerk move peaks at 1.875 × its mean speed.
-    fn stroke_s(&self, distance_mm: f64) -> f64 {
-        1.875 * distance_mm / self.reversal_speed_mm_s
+    /// The strokes after the series, (from home in mm, peak speed in mm/s): the
+    /// reversals', then each sweep's.
+    fn strokes(&self) -> Vec<(f64, f64)> {
+        let sweeps = self.sweep_speeds_mm_s.iter().map(|&v| (self.sweep_mm, v));
+        std::iter::once((self.reversal_mm, self.reversal_speed_mm_s)).chain(sweeps).collect()
     }
 
-    /// The reversals' legs: along z, x and y, home → +stroke → −stroke → home.
+    /// The legs after the series: for each stroke, along z, x and y, home → +stroke →
+    /// −stroke → home, each leg a min-jerk move (which peaks at 1.875 × its mean speed).
     fn legs(&self) -> Vec<(Vector3<f64>, Vector3<f64>, f64)> {
-        let a = self.reversal_mm * 1e-3;
         let mut legs = Vec::new();
-        for axis in [Vector3::z(), Vector3::x(), Vector3::y()] {
-            let ends = [Vector3::zeros(), axis * a, -axis * a, Vector3::zeros()];
-            for w in ends.windows(2) {
-                legs.push((w[0], w[1], self.stroke_s((w[1] - w[0]).norm() * 1e3)));
+        for (stroke_mm, speed_mm_s) in self.strokes() {
+            let a = stroke_mm * 1e-3;
+            for axis in [Vector3::z(), Vector3::x(), Vector3::y()] {
+                let ends = [Vector3::zeros(), axis * a, -axis * a, Vector3::zeros()];
+                for w in ends.windows(2) {
+                    legs.push((w[0], w[1], 1.875 * ((w[1] - w[0]).norm() * 1e3) / speed_mm_s));
+                }
             }
         }
         legs
@@ -146,6 +165,52 @@ impl ExcitationSpec {
         if !(self.dwell_s >= 0.0 && self.dwell_s.is_finite()) {
             return bad("dwell_s", format!("{} must be >= 0", self.dwell_s));
         }
+        if !(self.sweep_mm >= 0.0 && self.sweep_mm.is_finite()) {
+            return bad("sweep_mm", format!("{} must be >= 0", self.sweep_mm));
+        }
+        if let Some(v) = self.sweep_speeds_mm_s.iter().find(|v| !(**v > 0.0 && v.is_finite())) {
+            return bad("sweep_speeds_mm_s", format!("{v} must be > 0"));
+        }
         Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn spec(sweep_speeds_mm_s: Vec<f64>) -> ExcitationSpec {
+        ExcitationSpec {
+            base_frequency_hz: 0.5,
+            periods: 2,
+            sine_mm: vec![[10.0, 0.0, 0.0]],
+            cosine_mm: vec![[0.0, 5.0, 0.0]],
+            fade_s: 0.5,
+            reversal_mm: 10.0,
+            reversal_speed_mm_s: 5.0,
+            dwell_s: 0.5,
+            sweep_mm: 40.0,
+            sweep_speeds_mm_s,
+        }
+    }
+
+    /// Each sweep adds one round of strokes (40, 80, 40 mm along z, x and y) at its peak
+    /// speed, after the reversals, and ends at rest at home.
+    #[test]
+    fn the_sweeps_follow_the_reversals_at_their_speeds() {
+        let (none, two) = (spec(Vec::new()), spec(vec![50.0, 100.0]));
+        // a min-jerk leg of d at peak speed v lasts 1.875 d / v
+        let round = |v: f64| 3.0 * (1.875 * (40.0 + 80.0 + 40.0) / v + 3.0 * 0.5);
+        assert!((two.duration_s() - none.duration_s() - round(50.0) - round(100.0)).abs() < 1e-9);
+        let peak = |from: f64, to: f64| {
+            let n = 20_000;
+            (0..=n).map(|k| two.sample(from + (to - from) * k as f64 / n as f64).velocity.norm()).fold(0.0, f64::max)
+        };
+        let start = none.duration_s();
+        assert!((peak(start, start + round(50.0)) * 1e3 - 50.0).abs() < 0.01);
+        assert!((peak(start + round(50.0), two.duration_s()) * 1e3 - 100.0).abs() < 0.01);
+        let end = two.sample(two.duration_s() + 1.0);
+        assert_eq!((end.position.norm(), end.velocity.norm()), (0.0, 0.0));
+        assert_eq!(spec(vec![0.0]).validate().unwrap_err().0, "sweep_speeds_mm_s");
     }
 }

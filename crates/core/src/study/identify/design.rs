@@ -14,7 +14,7 @@ use super::rigid_body;
 use crate::error::{Error, Result};
 use crate::model::DeltaModel;
 use crate::robot::JointKind;
-use crate::signals::{ExcitationSpec, JointReference, TrajectorySpec};
+use crate::signals::{ExcitationSpec, JointReference, JointTargets, TrajectorySpec};
 
 /// What the experiment may ask of the machine.
 #[derive(Debug, Clone, Copy, Serialize)]
@@ -60,7 +60,15 @@ pub struct Design {
 /// level there comes back within 10 %.
 pub const PERIODS: u32 = 32;
 
-/// The series' shape: harmonics, base frequency, periods; its reversals.
+/// The sweeps' stroke from home (mm) and peak speeds (mm/s): on the shipped model about
+/// 0.07, 0.14 and 0.28 rad/s at the shoulders, 3.5 to 14 Stribeck velocities, where the
+/// friction is the Coulomb level with little viscous share. On the hidden machine of
+/// `tests/identify.rs` they halve the Coulomb and static levels' standard errors and cut
+/// the viscous dampings' by a third (docs/twin-your-machine.md), for 76.5 s more.
+const SWEEP_MM: f64 = 40.0;
+const SWEEP_SPEEDS_MM_S: [f64; 3] = [25.0, 50.0, 100.0];
+
+/// The series' shape: harmonics, base frequency, periods; its reversals and sweeps.
 pub fn base_spec(harmonics: usize) -> ExcitationSpec {
     ExcitationSpec {
         base_frequency_hz: 0.5,
@@ -71,6 +79,8 @@ pub fn base_spec(harmonics: usize) -> ExcitationSpec {
         reversal_mm: 10.0,
         reversal_speed_mm_s: 5.0,
         dwell_s: 0.5,
+        sweep_mm: SWEEP_MM,
+        sweep_speeds_mm_s: SWEEP_SPEEDS_MM_S.to_vec(),
     }
 }
 
@@ -88,6 +98,47 @@ fn with_coefficients(base: &ExcitationSpec, x: &[f64]) -> ExcitationSpec {
     spec
 }
 
+/// How far past `limits` the joints are at reference sample `j` with torques `tau`
+/// (0 within them): each excess as a share of its limit, the joint ranges' ten times.
+fn excess_at(model: &DeltaModel, limits: &DesignLimits, j: &JointTargets, tau: &[f64; 3]) -> f64 {
+    let mut excess = 0.0;
+    for i in 0..3 {
+        let joint = &model.mechanism.joints[model.geometry.arms[i].shoulder_joint];
+        let JointKind::Revolute { limits: l, .. } = &joint.kind else { continue };
+        let torque_limit = limits.torque_share * model.mechanism.actuators[i].peak_joint_torque_nm();
+        let speed_limit = limits.speed_share * l.velocity_rad_s;
+        excess += (j.rate[i].abs() / speed_limit - 1.0).max(0.0) + (tau[i].abs() / torque_limit - 1.0).max(0.0);
+        excess += ((l.lower_rad + limits.joint_margin_rad - j.theta[i]).max(0.0)
+            + (j.theta[i] - l.upper_rad + limits.joint_margin_rad).max(0.0))
+            * 10.0;
+    }
+    excess
+}
+
+/// The strokes after the series (the same for every candidate), checked against
+/// `limits` every 10 ms: the reason they pass them, or None.
+fn strokes_past_limits(
+    model: &DeltaModel,
+    columns: &rigid_body::ColumnDynamics,
+    limits: &DesignLimits,
+    spec: &ExcitationSpec,
+) -> Option<String> {
+    let traj = TrajectorySpec::Excitation(spec.clone());
+    let mut reference = JointReference::new(&model.kinematics);
+    let steps = ((spec.duration_s() - spec.series_s()) / 0.01).ceil() as usize;
+    (0..=steps).find_map(|k| {
+        let t = spec.series_s() + 0.01 * k as f64;
+        let passed = match reference.at(&traj, t) {
+            Err(e) => Some(e.to_string()),
+            Ok(j) => match columns.nominal_torques(&j.theta, &j.rate, &j.acceleration) {
+                None => Some("the closed form has no solution there".into()),
+                Some(tau) => (excess_at(model, limits, &j, &tau) > 0.0).then(|| "past the speed, torque or joint limits".into()),
+            },
+        };
+        passed.map(|why| format!("the reversals and sweeps at t = {t:.2} s: {why}"))
+    })
+}
+
 /// What one candidate costs: its condition number, or a penalty past the limits; with
 /// the peak rate and torque.
 fn evaluate(model: &DeltaModel, columns: &rigid_body::ColumnDynamics, limits: &DesignLimits, spec: &ExcitationSpec) -> (f64, f64, f64) {
@@ -103,16 +154,8 @@ fn evaluate(model: &DeltaModel, columns: &rigid_body::ColumnDynamics, limits: &D
         let t = spec.fade_s.max(period) + period * k as f64 / n as f64;
         let Ok(j) = reference.at(&traj, t) else { return (1e12, 0.0, 0.0) };
         let Some(tau) = columns.nominal_torques(&j.theta, &j.rate, &j.acceleration) else { return (1e12, 0.0, 0.0) };
+        excess += excess_at(model, limits, &j, &tau);
         for i in 0..3 {
-            let joint = &model.mechanism.joints[model.geometry.arms[i].shoulder_joint];
-            let JointKind::Revolute { limits: l, .. } = &joint.kind else { continue };
-            let a = &model.mechanism.actuators[i];
-            let torque_limit = limits.torque_share * a.peak_joint_torque_nm();
-            let speed_limit = limits.speed_share * l.velocity_rad_s;
-            excess += (j.rate[i].abs() / speed_limit - 1.0).max(0.0) + (tau[i].abs() / torque_limit - 1.0).max(0.0);
-            excess += ((l.lower_rad + limits.joint_margin_rad - j.theta[i]).max(0.0)
-                + (j.theta[i] - l.upper_rad + limits.joint_margin_rad).max(0.0))
-                * 10.0;
             negative[i] += usize::from(tau[i] < 0.0);
             peak_rate = peak_rate.max(j.rate[i].abs());
             peak_torque = peak_torque.max(tau[i].abs());
@@ -145,6 +188,9 @@ pub fn design(model: &DeltaModel, payload_kg: f64, harmonics: usize, limits: &De
     let start = vec![0.3; dim];
     // the regressor's dynamics, built once for every candidate
     let columns = rigid_body::ColumnDynamics::of(model, payload_kg);
+    if let Some(why) = strokes_past_limits(model, &columns, limits, &base) {
+        return Err(Error::Runtime(format!("the experiment's strokes leave the machine's limits: {why}")));
+    }
     let start_condition = evaluate(model, &columns, limits, &with_coefficients(&base, &start)).0;
     let objective = |x: &cmaes::DVector<f64>| -> f64 {
         let x: Vec<f64> = x.iter().copied().collect();

@@ -133,6 +133,17 @@ pub struct Refinement {
 /// error counted ten times.
 const STRIDE: usize = 10;
 
+/// The standard errors' time blocks (s). A free run's differences are not white: they
+/// drift with what the candidate still gets wrong, over the loop's settling and longer,
+/// so σ² (JᵀJ)⁻¹ counts one error many times over (on the hidden machine it gave
+/// 0.01 % for a viscous damping 26 % off). The covariance is instead the cluster-robust
+/// sandwich (JᵀJ)⁻¹ (Σ_b s_b s_bᵀ) (JᵀJ)⁻¹, s_b = Σ over block b of Jᵀr, every output of a
+/// log in one block of this length: K.-Y. Liang and S. L. Zeger, "Longitudinal data
+/// analysis using generalized linear models", Biometrika 73(1), 1986, with blocks in
+/// time as in the batch means of time-series analysis. White differences give back
+/// σ² (JᵀJ)⁻¹.
+const BLOCK_S: f64 = 2.0;
+
 /// The forward difference's step in a key's logarithm (0.5 %): past the encoders'
 /// quantization, well inside the keys' spread.
 const STEP: f64 = 5e-3;
@@ -177,20 +188,50 @@ impl Simulator<'_> {
 
     /// The differences over noise of every compared output, log after log.
     fn weighed(&self, replays: &[ReplayReport]) -> Vec<f64> {
-        let mut out = Vec::new();
-        for r in replays {
-            for (trace, sigma) in r.traces.iter().zip(&self.noise) {
-                for sample in trace.iter().step_by(STRIDE) {
-                    out.extend((0..3).map(|i| (sample.twin[i] - sample.logged[i]) / sigma));
-                }
-            }
-        }
-        out
+        self.blocked(replays).map(|(_, v)| v).collect()
+    }
+
+    /// The same differences, each with its time block (`BLOCK_S`), numbered across logs.
+    fn blocked<'r>(&'r self, replays: &'r [ReplayReport]) -> impl Iterator<Item = (usize, f64)> + 'r {
+        let per_block = ((BLOCK_S * self.scenario.control.rate_hz / STRIDE as f64).round() as usize).max(1);
+        let mut first = 0;
+        replays.iter().flat_map(move |r| {
+            let base = first;
+            first += r.samples.div_ceil(STRIDE).div_ceil(per_block) + 1;
+            r.traces.iter().zip(&self.noise).flat_map(move |(trace, sigma)| {
+                trace
+                    .iter()
+                    .step_by(STRIDE)
+                    .enumerate()
+                    .flat_map(move |(k, sample)| (0..3).map(move |i| (base + k / per_block, (sample.twin[i] - sample.logged[i]) / sigma)))
+            })
+        })
     }
 
     fn residuals(&self, x: &[f64], engine: Engine) -> Option<Vec<f64>> {
         self.replays(x, engine).map(|r| self.weighed(&r))
     }
+}
+
+/// The cluster-robust covariance of a least-squares solution with Jacobian `j` and
+/// residuals `r`, row k in block `blocks[k]`: (JᵀJ)⁻¹ (Σ_b s_b s_bᵀ) (JᵀJ)⁻¹ · B/(B − 1),
+/// s_b = Σ_{k in b} r_k J_k (B blocks); None if JᵀJ is singular or there is one block.
+fn block_sandwich(j: &nalgebra::DMatrix<f64>, r: &[f64], blocks: &[usize]) -> Option<nalgebra::DMatrix<f64>> {
+    let p = j.ncols();
+    let count = blocks.iter().max().map_or(0, |m| m + 1);
+    let mut scores = nalgebra::DMatrix::<f64>::zeros(count, p);
+    for (k, (&b, &rk)) in blocks.iter().zip(r).enumerate() {
+        for c in 0..p {
+            scores[(b, c)] += rk * j[(k, c)];
+        }
+    }
+    let used = (0..count).filter(|&b| scores.row(b).iter().any(|v| *v != 0.0)).count() as f64;
+    if used < 2.0 {
+        return None;
+    }
+    let bread = (j.transpose() * j).try_inverse()?;
+    let meat = scores.transpose() * &scores * (used / (used - 1.0));
+    Some(&bread * meat * &bread)
 }
 
 fn cost(r: &[f64]) -> f64 {
@@ -258,15 +299,15 @@ pub fn refine(
     let x = found.x.clone();
     let r = found.residuals.clone().unwrap_or_else(|| r0.clone());
     let (start_cost, end_cost) = (cost(&r0), cost(&r));
-    // standard errors: σ² (JᵀJ)⁻¹ at the solution, σ the cost per degree of freedom
+    // standard errors: the block sandwich at the solution (`BLOCK_S`)
     use crate::study::levenberg::Residuals;
+    let blocks: Vec<usize> =
+        simulator.replays(&x, Engine::Analytic).map(|replays| simulator.blocked(&replays).map(|(b, _)| b).collect()).unwrap_or_default();
     let errors = refining
         .jacobian(&x, &r)
-        .and_then(|j| {
-            let dof = (r.len() as f64 - x.len() as f64).max(1.0);
-            let sigma2 = r.iter().map(|v| v * v).sum::<f64>() / dof;
-            (j.transpose() * &j).try_inverse().map(|c| (0..x.len()).map(|k| (c[(k, k)] * sigma2).sqrt()).collect::<Vec<_>>())
-        })
+        .filter(|_| blocks.len() == r.len())
+        .and_then(|j| block_sandwich(&j, &r, &blocks))
+        .map(|c| (0..x.len()).map(|k| c[(k, k)].sqrt()).collect::<Vec<_>>())
         .unwrap_or_else(|| vec![f64::NAN; x.len()]);
     let mut simulations = refining.simulations.load(std::sync::atomic::Ordering::Relaxed);
     let report_termination = found.termination;
@@ -327,4 +368,32 @@ fn current_scatter(log: &MachineLog) -> f64 {
         sum += raw.iter().zip(&smooth).map(|(a, b)| (a - b).powi(2)).sum::<f64>() / raw.len().max(1) as f64;
     }
     (sum / 3.0).sqrt()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The mean of n differences (J a column of ones): white differences give the
+    /// textbook σ²/n; the same differences in runs of m equal ones carry n/m errors, not n.
+    #[test]
+    fn a_run_of_equal_differences_counts_once() {
+        let n = 600;
+        let j = nalgebra::DMatrix::from_element(n, 1, 1.0);
+        let white: Vec<f64> = (0..n).map(|k| if k % 2 == 0 { 1.0 } else { -1.0 }).collect();
+        let each: Vec<usize> = (0..n).collect();
+        let textbook = 1.0 / n as f64;
+        let v = block_sandwich(&j, &white, &each).unwrap()[(0, 0)];
+        assert!((v / textbook - 1.0).abs() < 0.01, "{v} against {textbook}");
+        let m = 20;
+        let runs: Vec<f64> = (0..n).map(|k| if (k / m) % 2 == 0 { 1.0 } else { -1.0 }).collect();
+        let blocks: Vec<usize> = (0..n).map(|k| k / m).collect();
+        let v = block_sandwich(&j, &runs, &blocks).unwrap()[(0, 0)];
+        assert!((v / (m as f64 * textbook) - 1.0).abs() < 0.05, "{v} against {}", m as f64 * textbook);
+        // blocks shorter than the runs see only part of them
+        let short: Vec<usize> = (0..n).map(|k| 2 * k / m).collect();
+        let part = block_sandwich(&j, &runs, &short).unwrap()[(0, 0)];
+        assert!((part / v - 0.5).abs() < 0.05, "{part} against {v}");
+        assert!(block_sandwich(&j, &white, &vec![0; n]).is_none(), "one block says nothing");
+    }
 }
