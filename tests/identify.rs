@@ -116,7 +116,7 @@ fn a_hidden_machine_is_identified_and_its_twin_follows_a_held_out_log() {
         .args(["--budget", "800", "--json"])))
     .unwrap();
     // the start (every coefficient equal) leaves the gears' torques on one side of their
-    // play and pays the penalty; the search ends well conditioned (5.7 measured)
+    // play and pays the penalty; the search ends well conditioned (5.3 measured)
     let (cond, start) = (design["design"]["condition"].as_f64().unwrap(), design["design"]["start_condition"].as_f64().unwrap());
     assert!(start >= 1e6, "the start is penalized: {start}");
     assert!(cond < 10.0, "the search conditions the regressor: {cond}");
@@ -180,7 +180,7 @@ fn a_hidden_machine_is_identified_and_its_twin_follows_a_held_out_log() {
     // the analytic engine's rods are the closed form's: nothing is missing from them
     let (rods, rods_se) = value(&report, "rod_rotational_inertia_kg_m2", None);
     assert!(rods.abs() <= 3.0 * rods_se, "the rods' missing inertia on the analytic engine: {rods} ± {rods_se}");
-    // the viscous dampings and Stribeck velocities are known to 6–9 % and 5–14 % (one
+    // the viscous dampings and Stribeck velocities are known to 8–11 % and 7–16 % (one
     // standard error) from this experiment at this current noise, so their 10 % is not
     // met on every draw (docs/twin-your-machine.md, "Not done yet")
 

@@ -102,12 +102,12 @@ fn with_coefficients(base: &ExcitationSpec, x: &[f64]) -> ExcitationSpec {
 /// (0 within them): each excess as a share of its limit, the joint ranges' ten times.
 fn excess_at(model: &DeltaModel, limits: &DesignLimits, j: &JointTargets, tau: &[f64; 3]) -> f64 {
     let mut excess = 0.0;
-    for i in 0..3 {
+    for (i, torque) in tau.iter().enumerate() {
         let joint = &model.mechanism.joints[model.geometry.arms[i].shoulder_joint];
         let JointKind::Revolute { limits: l, .. } = &joint.kind else { continue };
         let torque_limit = limits.torque_share * model.mechanism.actuators[i].peak_joint_torque_nm();
         let speed_limit = limits.speed_share * l.velocity_rad_s;
-        excess += (j.rate[i].abs() / speed_limit - 1.0).max(0.0) + (tau[i].abs() / torque_limit - 1.0).max(0.0);
+        excess += (j.rate[i].abs() / speed_limit - 1.0).max(0.0) + (torque.abs() / torque_limit - 1.0).max(0.0);
         excess += ((l.lower_rad + limits.joint_margin_rad - j.theta[i]).max(0.0)
             + (j.theta[i] - l.upper_rad + limits.joint_margin_rad).max(0.0))
             * 10.0;

@@ -6,7 +6,7 @@
 //! constant is K_e itself, so this stage gives the torque constant from the voltages
 //! alone, apart from every mass and friction the mechanical stage then fits.
 
-use super::least_squares::{solve, Fit, Rows};
+use super::least_squares::{block_of, solve, Fit, Rows};
 use super::measurements::Measurements;
 use crate::robot::ActuatorSpec;
 
@@ -30,22 +30,22 @@ pub fn fit(m: &Measurements, actuators: &[ActuatorSpec], arm: usize) -> Option<F
     let a = &actuators[arm];
     let s = &m.arms[arm];
     let e = s.electrical.as_ref()?;
-    let mut samples: Vec<([f64; 2], f64)> = (0..m.samples)
+    let mut samples: Vec<([f64; 2], f64, usize)> = (0..m.samples)
         .filter(|&k| {
             e.raw_voltage[k].abs() < SUPPLY_SHARE * a.drive.supply_voltage_v && e.raw_current[k].abs() < PEAK_SHARE * a.drive.peak_current_a
         })
-        .map(|k| ([e.driven_current[k], a.gearhead.ratio * e.speed[k]], e.voltage[k]))
+        .map(|k| ([e.driven_current[k], a.gearhead.ratio * e.speed[k]], e.voltage[k], block_of(k, m.dt_s)))
         .collect();
-    let solve_on = |samples: &[([f64; 2], f64)]| {
+    let solve_on = |samples: &[([f64; 2], f64, usize)]| {
         let mut rows = Rows::new(2);
-        for (x, y) in samples {
-            rows.push(x, *y);
+        for (x, y, block) in samples {
+            rows.push_at(*block, x, *y);
         }
         solve(&rows)
     };
     let mut fit = solve_on(&samples)?;
     for _ in 0..TRIM_ROUNDS {
-        let residual = |(x, y): &([f64; 2], f64)| y - fit.params[0] * x[0] - fit.params[1] * x[1];
+        let residual = |(x, y, _): &([f64; 2], f64, usize)| y - fit.params[0] * x[0] - fit.params[1] * x[1];
         let mut abs: Vec<f64> = samples.iter().map(|r| residual(r).abs()).collect();
         abs.sort_by(f64::total_cmp);
         let scale = 1.4826 * abs[abs.len() / 2];
@@ -69,10 +69,10 @@ pub fn fit(m: &Measurements, actuators: &[ActuatorSpec], arm: usize) -> Option<F
 /// makes (σ² = s²/R², repeated at the compensated R). The voltage, the controller's
 /// command, and the speed, from the encoder, are taken as exact. The standard errors
 /// stay the least squares'.
-fn compensate_noisy_current(fit: &mut Fit, samples: &[([f64; 2], f64)]) {
+fn compensate_noisy_current(fit: &mut Fit, samples: &[([f64; 2], f64, usize)]) {
     let n = samples.len() as f64;
     let (mut xx, mut xy) = ([[0.0; 2]; 2], [0.0; 2]);
-    for (x, y) in samples {
+    for (x, y, _) in samples {
         for i in 0..2 {
             xy[i] += x[i] * y;
             for j in 0..2 {
@@ -82,7 +82,7 @@ fn compensate_noisy_current(fit: &mut Fit, samples: &[([f64; 2], f64)]) {
     }
     let mut p = [fit.params[0], fit.params[1]];
     for _ in 0..3 {
-        let s2 = samples.iter().map(|(x, y)| (y - p[0] * x[0] - p[1] * x[1]).powi(2)).sum::<f64>() / n;
+        let s2 = samples.iter().map(|(x, y, _)| (y - p[0] * x[0] - p[1] * x[1]).powi(2)).sum::<f64>() / n;
         let noise = s2 / (p[0] * p[0]);
         let a = [[xx[0][0] - n * noise, xx[0][1]], [xx[1][0], xx[1][1]]];
         let det = a[0][0] * a[1][1] - a[0][1] * a[1][0];
@@ -113,10 +113,10 @@ mod tests {
         for _ in 0..20_000 {
             let (current, speed) = (10.0 * uniform() - 5.0, 4.0 * uniform() - 2.0);
             let noise = 0.5 * (-2.0 * uniform().max(1e-300).ln()).sqrt() * (std::f64::consts::TAU * uniform()).cos();
-            samples.push(([current + noise, speed], 0.35 * current + 2.7 * speed));
+            samples.push(([current + noise, speed], 0.35 * current + 2.7 * speed, 0));
         }
         let mut rows = Rows::new(2);
-        for (x, y) in &samples {
+        for (x, y, _) in &samples {
             rows.push(x, *y);
         }
         let mut fit = solve(&rows).unwrap();

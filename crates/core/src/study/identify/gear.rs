@@ -6,7 +6,7 @@
 //! encoder zeroed at home reads the twist less the twist at home, so the fit carries an
 //! intercept for it: τ_c = k δ' + k δ_home − k α sgn(τ_c) + c δ̇'.
 
-use super::least_squares::{solve, Fit, Rows};
+use super::least_squares::{block_of, solve, Fit, Rows};
 use super::measurements::Measurements;
 
 /// Samples that carry at least this torque (N m), and are this long before or after the
@@ -65,7 +65,7 @@ fn fit_on(m: &Measurements, arm: usize, tau_c: &[f64], twist: &[f64], sign: &[f6
     for k in 0..m.samples {
         if contact[k] && !near[k] && !s.capped[k] {
             let twist_rate = s.motor_rate[k] - s.rate[k];
-            rows.push(&[twist[k], -sign[k], twist_rate, 1.0], tau_c[k]);
+            rows.push_at(block_of(k, m.dt_s), &[twist[k], -sign[k], twist_rate, 1.0], tau_c[k]);
             negative += usize::from(sign[k] < 0.0);
         }
     }

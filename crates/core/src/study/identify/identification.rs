@@ -191,9 +191,15 @@ pub fn identify(model: &DeltaModel, known_payload_kg: f64, logs: &[MachineLog]) 
     let start = [0, 1, 2].map(|i| friction[i].stribeck.map_or(0.02, |s| s.velocity_rad_s));
     let (fit, stribeck) =
         rigid_body::fit(&rows, start).ok_or_else(|| Error::Runtime("the logs hold too few moving samples to fit the mechanism".into()))?;
-    let stribeck_se = stribeck_errors(&rows, stribeck, &fit);
+    // the values the variable projection found; their errors and correlations jointly
+    // with the Stribeck velocities
+    let joint = rigid_body::joint_fit(&rows, stribeck, &fit).unwrap_or_else(|| fit.clone());
+    let stribeck_se = [0, 1, 2].map(|i| match joint.std_errors.get(rigid_body::COLUMNS + i) {
+        Some(&se) if se > 0.0 && se.is_finite() => se,
+        _ => f64::INFINITY,
+    });
     let p = &fit.params;
-    let se = &fit.std_errors;
+    let se = &joint.std_errors;
     for j in 0..3 {
         plant.upper_arm_mass_scale.set_arm(j, 1.0 + p[j]);
         estimates.push(estimate("upper_arm_mass_scale", j, 1.0 + p[j], se[j]));
@@ -217,7 +223,7 @@ pub fn identify(model: &DeltaModel, known_payload_kg: f64, logs: &[MachineLog]) 
             let (d_dfs, d_fc) = (ratio / fc, -ratio * dfs / (fc * fc));
             let static_se = (d_dfs * d_dfs * se[10 + i].powi(2)
                 + d_fc * d_fc * se[7 + i].powi(2)
-                + 2.0 * d_dfs * d_fc * fit.correlation[(7 + i, 10 + i)] * se[7 + i] * se[10 + i])
+                + 2.0 * d_dfs * d_fc * joint.correlation[(7 + i, 10 + i)] * se[7 + i] * se[10 + i])
                 .max(0.0)
                 .sqrt();
             plant.static_friction_scale.set_arm(i, static_scale);
@@ -243,8 +249,9 @@ pub fn identify(model: &DeltaModel, known_payload_kg: f64, logs: &[MachineLog]) 
                 .flat_map(|k| (1..=3).map(move |i| format!("{k}[{i}]"))),
         )
         .chain([ROD_INERTIA_KEY.to_string()])
+        .chain((1..=3).map(|i| format!("stribeck_velocity_scale[{i}]")))
         .collect();
-    let correlated = correlated_pairs(&fit, &names);
+    let correlated = correlated_pairs(&joint, &names);
     screen(&mut plant, &mut estimates, &mut not_identified);
     Ok(Identification { plant, estimates, correlated, not_identified, residuals, samples: merged.samples, refinement: None })
 }
@@ -360,8 +367,9 @@ fn estimate(key: &str, arm: usize, value: f64, std_error: f64) -> Estimate {
 
 fn correlated_pairs(fit: &Fit, names: &[String]) -> Vec<Correlated> {
     let mut out = Vec::new();
-    for a in 0..names.len() {
-        for b in a + 1..names.len() {
+    let n = names.len().min(fit.params.len());
+    for a in 0..n {
+        for b in a + 1..n {
             let r = fit.correlation[(a, b)];
             if r.abs() > CORRELATED {
                 out.push(Correlated { a: names[a].clone(), b: names[b].clone(), correlation: r });
@@ -369,28 +377,6 @@ fn correlated_pairs(fit: &Fit, names: &[String]) -> Vec<Correlated> {
         }
     }
     out
-}
-
-/// Each Stribeck velocity's standard error from the residual's curvature along it:
-/// var(ω) ≈ 2 σ̂² / (∂² RSS / ∂ω²) (the Gauss–Newton approximation of the profile).
-fn stribeck_errors(rows: &[rigid_body::Row], at: [f64; 3], fit: &Fit) -> [f64; 3] {
-    let n = fit.rows as f64;
-    let sigma2 = fit.rms * fit.rms * n / (n - rigid_body::COLUMNS as f64 - 3.0);
-    let rss = |s: [f64; 3]| rigid_body::fit_at(rows, s).map_or(f64::NAN, |f| f.rms * f.rms * n);
-    let centre = rss(at);
-    [0, 1, 2].map(|i| {
-        let h = at[i] * 0.05;
-        let mut up = at;
-        up[i] += h;
-        let mut down = at;
-        down[i] -= h;
-        let curvature = (rss(up) - 2.0 * centre + rss(down)) / (h * h);
-        if curvature > 0.0 {
-            (2.0 * sigma2 / curvature).sqrt()
-        } else {
-            f64::INFINITY
-        }
-    })
 }
 
 /// Every log's samples end to end (the regressions treat them as one data set).

@@ -1,10 +1,30 @@
 //! Ordinary least squares with the statistics identification reports: each
-//! parameter's standard error from σ̂² (YᵀY)⁻¹ (σ̂² the residual variance over n − p),
-//! their correlations, and the regressor's condition number, on columns scaled to unit
-//! norm so that units do not decide it. Solved by SVD, which shows a rank-deficient
-//! regressor (parameters the data cannot tell apart) instead of failing.
+//! parameter's standard error, their correlations, and the regressor's condition
+//! number, on columns scaled to unit norm so that units do not decide it. Solved by
+//! SVD, which shows a rank-deficient regressor (parameters the data cannot tell apart)
+//! instead of failing.
+//!
+//! Rows pushed with their time block ([`Rows::push_at`], blocks of [`BLOCK_S`]) get the
+//! cluster-robust covariance (YᵀY)⁻¹ (Σ_b s_b s_bᵀ) (YᵀY)⁻¹, s_b = Σ over block b of
+//! r_k Y_k (K.-Y. Liang and S. L. Zeger, "Longitudinal data analysis using generalized
+//! linear models", Biometrika 73(1), 1986; in time, the batch means of time-series
+//! analysis). A log's residuals are not white: the filter correlates neighbouring rows
+//! and what the model leaves out drifts with the motion, so σ̂² (YᵀY)⁻¹ (σ̂² the
+//! residual variance over n − p), which other rows keep, read the hidden machine's
+//! errors as 1.36 of their standard errors over twelve noise draws (3.3 % of them past
+//! 3, against 0.27 % for normal errors; docs/twin-your-machine.md).
 
 use nalgebra::{DMatrix, DVector};
+
+/// The time blocks of the cluster-robust standard errors (s): past the filter's memory
+/// (a 40 Hz low-pass forgets in tens of milliseconds) and the loop's settling, short
+/// enough for a few hundred blocks in an experiment.
+pub const BLOCK_S: f64 = 1.0;
+
+/// The block of a sample `k` of a log sampled every `dt_s`.
+pub fn block_of(k: usize, dt_s: f64) -> usize {
+    (k as f64 * dt_s / BLOCK_S) as usize
+}
 
 /// Rows of a regression y = Y p, built row by row.
 #[derive(Debug, Clone, Default)]
@@ -12,17 +32,28 @@ pub struct Rows {
     pub columns: usize,
     values: Vec<f64>,
     targets: Vec<f64>,
+    /// Each row's time block, when every row was pushed with one.
+    blocks: Vec<usize>,
 }
 
 impl Rows {
     pub fn new(columns: usize) -> Self {
-        Rows { columns, values: Vec::new(), targets: Vec::new() }
+        Rows { columns, values: Vec::new(), targets: Vec::new(), blocks: Vec::new() }
     }
 
+    /// A row whose residual is independent of every other's.
     pub fn push(&mut self, row: &[f64], target: f64) {
-        debug_assert_eq!(row.len(), self.columns);
+        debug_assert!(row.len() == self.columns && self.blocks.is_empty());
         self.values.extend_from_slice(row);
         self.targets.push(target);
+    }
+
+    /// A row of time block `block` (`block_of`): residuals may correlate within a block.
+    pub fn push_at(&mut self, block: usize, row: &[f64], target: f64) {
+        debug_assert!(row.len() == self.columns && self.blocks.len() == self.targets.len());
+        self.values.extend_from_slice(row);
+        self.targets.push(target);
+        self.blocks.push(block);
     }
 
     pub fn len(&self) -> usize {
@@ -72,6 +103,22 @@ fn unit_columns(mut y: DMatrix<f64>) -> (DMatrix<f64>, Vec<f64>) {
     (y, norms)
 }
 
+/// Σ_b s_b s_bᵀ · B/(B − 1), s_b = Σ_{k in block b} r_k x_k (x_k row k of `x`, B the
+/// blocks with a score): the middle of the cluster-robust sandwich. None with fewer
+/// than two blocks, which say nothing of the spread.
+pub fn block_scatter(x: &DMatrix<f64>, r: &[f64], blocks: &[usize]) -> Option<DMatrix<f64>> {
+    let p = x.ncols();
+    let count = blocks.iter().max().map_or(0, |m| m + 1);
+    let mut scores = DMatrix::<f64>::zeros(count, p);
+    for (k, (&b, &rk)) in blocks.iter().zip(r).enumerate() {
+        for c in 0..p {
+            scores[(b, c)] += rk * x[(k, c)];
+        }
+    }
+    let used = (0..count).filter(|&b| scores.row(b).iter().any(|v| *v != 0.0)).count() as f64;
+    (used >= 2.0).then(|| scores.transpose() * &scores * (used / (used - 1.0)))
+}
+
 /// The least-squares fit, or None with fewer rows than parameters.
 pub fn solve(rows: &Rows) -> Option<Fit> {
     let p = rows.columns;
@@ -97,9 +144,12 @@ pub fn solve(rows: &Rows) -> Option<Fit> {
         }
     }
     let residual = &target - &scaled * &x;
-    let sigma2 = residual.norm_squared() / (rows.len() - p) as f64;
+    let cov = match rows.blocks.len() == rows.len() && !rows.blocks.is_empty() {
+        true => &cov * block_scatter(&scaled, residual.as_slice(), &rows.blocks)? * &cov,
+        false => cov * (residual.norm_squared() / (rows.len() - p) as f64),
+    };
     let params: Vec<f64> = (0..p).map(|j| x[j] / norms[j]).collect();
-    let std_errors: Vec<f64> = (0..p).map(|j| (sigma2 * cov[(j, j)]).sqrt() / norms[j]).collect();
+    let std_errors: Vec<f64> = (0..p).map(|j| cov[(j, j)].sqrt() / norms[j]).collect();
     let correlation = DMatrix::from_fn(p, p, |a, b| cov[(a, b)] / (cov[(a, a)] * cov[(b, b)]).sqrt());
     Some(Fit {
         params,
@@ -132,5 +182,30 @@ mod tests {
         assert!((fit.params[1] + 2.0).abs() < 4.0 * fit.std_errors[1], "{:?}", fit.params);
         // uniform noise of ±0.1: σ = 0.2/√12
         assert!((fit.rms - 0.2 / 12f64.sqrt()).abs() < 0.005, "{}", fit.rms);
+    }
+
+    /// A mean (one column of ones) whose noise comes in runs of 25 equal draws: the rows
+    /// pushed with their blocks read the mean's error as the 80 runs' (σ/√80), the
+    /// textbook formula as 2000 draws' (σ/√2000), five times too small.
+    #[test]
+    fn rows_in_blocks_count_a_run_of_equal_residuals_once() {
+        let mut state = 3u64;
+        let mut draw = || {
+            state = state.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            (state >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+        };
+        let (mut white, mut blocked) = (Rows::new(1), Rows::new(1));
+        let mut run = 0.0;
+        for k in 0..2000 {
+            if k % 25 == 0 {
+                run = draw();
+            }
+            white.push(&[1.0], run);
+            blocked.push_at(block_of(k / 25, BLOCK_S), &[1.0], run);
+        }
+        let (a, b) = (solve(&white).unwrap(), solve(&blocked).unwrap());
+        assert_eq!(a.params[0].to_bits(), b.params[0].to_bits(), "the blocks change the errors, not the fit");
+        let ratio = b.std_errors[0] / a.std_errors[0];
+        assert!((ratio / 5.0 - 1.0).abs() < 0.1, "{ratio}");
     }
 }

@@ -11,7 +11,7 @@
 //! free run), and the candidate is judged on every logged output at once, the
 //! encoders and the drive's current, each in units of its own noise.
 //!
-//! The analytic engine is the simulator (the 113.5 s experiment in about half a second); when the
+//! The analytic engine is the simulator (the 190 s experiment in about a second); when the
 //! scenario's engine is rapier, rapier checks the winner, and the least squares' values
 //! stay if the refined ones do not follow the log more closely there.
 //!
@@ -140,8 +140,9 @@ const STRIDE: usize = 10;
 /// sandwich (JᵀJ)⁻¹ (Σ_b s_b s_bᵀ) (JᵀJ)⁻¹, s_b = Σ over block b of Jᵀr, every output of a
 /// log in one block of this length: K.-Y. Liang and S. L. Zeger, "Longitudinal data
 /// analysis using generalized linear models", Biometrika 73(1), 1986, with blocks in
-/// time as in the batch means of time-series analysis. White differences give back
-/// σ² (JᵀJ)⁻¹.
+/// time as in the batch means of time-series analysis (`least_squares.rs`, whose
+/// blocks are half as long: a free run drifts longer than a regression's residual).
+/// White differences give back σ² (JᵀJ)⁻¹.
 const BLOCK_S: f64 = 2.0;
 
 /// The forward difference's step in a key's logarithm (0.5 %): past the encoders'
@@ -214,23 +215,11 @@ impl Simulator<'_> {
 }
 
 /// The cluster-robust covariance of a least-squares solution with Jacobian `j` and
-/// residuals `r`, row k in block `blocks[k]`: (JᵀJ)⁻¹ (Σ_b s_b s_bᵀ) (JᵀJ)⁻¹ · B/(B − 1),
-/// s_b = Σ_{k in b} r_k J_k (B blocks); None if JᵀJ is singular or there is one block.
+/// residuals `r`, row k in block `blocks[k]`: (JᵀJ)⁻¹ (Σ_b s_b s_bᵀ) (JᵀJ)⁻¹ · B/(B − 1)
+/// (`least_squares::block_scatter`); None if JᵀJ is singular or there is one block.
 fn block_sandwich(j: &nalgebra::DMatrix<f64>, r: &[f64], blocks: &[usize]) -> Option<nalgebra::DMatrix<f64>> {
-    let p = j.ncols();
-    let count = blocks.iter().max().map_or(0, |m| m + 1);
-    let mut scores = nalgebra::DMatrix::<f64>::zeros(count, p);
-    for (k, (&b, &rk)) in blocks.iter().zip(r).enumerate() {
-        for c in 0..p {
-            scores[(b, c)] += rk * j[(k, c)];
-        }
-    }
-    let used = (0..count).filter(|&b| scores.row(b).iter().any(|v| *v != 0.0)).count() as f64;
-    if used < 2.0 {
-        return None;
-    }
+    let meat = super::least_squares::block_scatter(j, r, blocks)?;
     let bread = (j.transpose() * j).try_inverse()?;
-    let meat = scores.transpose() * &scores * (used / (used - 1.0));
     Some(&bread * meat * &bread)
 }
 

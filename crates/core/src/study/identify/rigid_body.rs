@@ -17,10 +17,12 @@
 //! ΔI ≈ 0; real rods (rapier's) give their own, and without the column the masses would
 //! absorb it (6–9 % high on rapier, docs/twin-your-machine.md).
 //!
-//! Samples of an arm slower than [`SLIDING_RAD_S`] are left out of its row: there the
-//! bristles stick and the sliding curve does not hold.
+//! Samples of an arm slower than [`SLIDING_RAD_S`], or that have turned less than
+//! [`PRESLIDING_ANGLES`] presliding angles since the arm last reversed, are left out of
+//! its row: there the bristles stick or still deflect, and the sliding curve does not
+//! hold.
 
-use super::least_squares::{solve, Fit, Rows};
+use super::least_squares::{block_of, solve, Fit, Rows};
 use super::measurements::Measurements;
 use crate::kinematics::{rod_rotation_torque, DeltaDynamics};
 use crate::model::DeltaModel;
@@ -34,6 +36,13 @@ use crate::plant::{PlantSection, TruePlant};
 pub const SLIDING_RAD_S: f64 = 2e-3;
 pub const REVERSAL_S: f64 = 0.02;
 
+/// After a reversal (or a rest) an arm must have turned this many presliding angles
+/// (static level / bristle stiffness, the catalogue's) for its bristles to be in steady
+/// sliding: LuGre's deflection settles with the angle turned, as e^(−σ0 Δθ / g), so a
+/// slow start (the reversals', the sweeps') crosses it at any speed. 6 leaves 0.5 % of
+/// the static level.
+pub const PRESLIDING_ANGLES: f64 = 6.0;
+
 pub const COLUMNS: usize = 14;
 
 /// The rods' rotational-inertia column.
@@ -43,6 +52,8 @@ pub const ROD_INERTIA: usize = 13;
 #[derive(Debug, Clone)]
 pub struct Row {
     arm: usize,
+    /// The time block (`least_squares::block_of`).
+    block: usize,
     rate: f64,
     columns: [f64; COLUMNS],
     target: f64,
@@ -55,6 +66,8 @@ pub struct ColumnDynamics {
     nominal: DeltaDynamics,
     scaled: [DeltaDynamics; 3],
     heavier: DeltaDynamics,
+    /// Per arm, the angle to turn from a reversal before sliding steadily (rad).
+    settling_rad: [f64; 3],
 }
 
 impl ColumnDynamics {
@@ -69,7 +82,16 @@ impl ColumnDynamics {
             dev.upper_arm_mass_scale.set_arm(j, 2.0);
             dynamics(&dev, 0.0)
         });
-        ColumnDynamics { nominal: dynamics(&PlantSection::default(), 0.0), scaled, heavier: dynamics(&PlantSection::default(), 1.0) }
+        let settling_rad = [0, 1, 2].map(|i| {
+            let friction = model.mechanism.joint_friction(model.geometry.arms[i].shoulder_joint);
+            friction.stribeck.map_or(0.0, |s| PRESLIDING_ANGLES * s.static_nm / s.bristle_stiffness_nm_per_rad)
+        });
+        ColumnDynamics {
+            nominal: dynamics(&PlantSection::default(), 0.0),
+            scaled,
+            heavier: dynamics(&PlantSection::default(), 1.0),
+            settling_rad,
+        }
     }
 
     /// The nominal machine's inverse dynamics (N m).
@@ -83,7 +105,13 @@ impl ColumnDynamics {
 pub fn rows(m: &Measurements, columns: &ColumnDynamics, tau: &[[f64; 3]]) -> Vec<Row> {
     let (nominal, scaled, heavier) = (&columns.nominal, &columns.scaled, &columns.heavier);
     let mut out = Vec::new();
+    // per arm, the angle turned since the rate last changed sign
+    let mut turned = [0.0f64; 3];
     for (k, tau) in tau.iter().enumerate().take(m.samples) {
+        for (i, arm) in m.arms.iter().enumerate() {
+            let reversed = k == 0 || arm.rate[k].signum() != arm.rate[k - 1].signum();
+            turned[i] = if reversed { 0.0 } else { turned[i] + (arm.theta[k] - arm.theta[k - 1]).abs() };
+        }
         let theta = [0, 1, 2].map(|i| m.arms[i].theta[k]);
         let rate = [0, 1, 2].map(|i| m.arms[i].rate[k]);
         let acc = [0, 1, 2].map(|i| m.arms[i].acceleration[k]);
@@ -92,7 +120,8 @@ pub fn rows(m: &Measurements, columns: &ColumnDynamics, tau: &[[f64; 3]]) -> Vec
         let Some(payload) = heavier.inverse(&theta, &rate, &acc) else { continue };
         let Some(rods) = rod_rotation_torque(nominal, &theta, &rate, &acc) else { continue };
         for i in 0..3 {
-            if rate[i].abs() < SLIDING_RAD_S.max(REVERSAL_S * acc[i].abs()) || m.arms[i].capped.get(k).copied().unwrap_or(false) {
+            let sliding = rate[i].abs() >= SLIDING_RAD_S.max(REVERSAL_S * acc[i].abs()) && turned[i] >= columns.settling_rad[i];
+            if !sliding || m.arms[i].capped.get(k).copied().unwrap_or(false) {
                 continue;
             }
             let mut c = [0.0; COLUMNS];
@@ -103,7 +132,7 @@ pub fn rows(m: &Measurements, columns: &ColumnDynamics, tau: &[[f64; 3]]) -> Vec
             c[4 + i] = rate[i];
             c[7 + i] = rate[i].signum();
             c[ROD_INERTIA] = rods[i];
-            out.push(Row { arm: i, rate: rate[i], columns: c, target: tau[i] - base[i] });
+            out.push(Row { arm: i, block: block_of(k, m.dt_s), rate: rate[i], columns: c, target: tau[i] - base[i] });
         }
     }
     out
@@ -114,10 +143,35 @@ pub fn regression(rows: &[Row], stribeck: [f64; 3]) -> Rows {
     let mut r = Rows::new(COLUMNS);
     for row in rows {
         let mut c = row.columns;
-        c[10 + row.arm] = (-(row.rate / stribeck[row.arm]).powi(2)).exp() * row.rate.signum();
-        r.push(&c, row.target);
+        c[10 + row.arm] = stribeck_shape(row.rate, stribeck[row.arm]);
+        r.push_at(row.block, &c, row.target);
     }
     r
+}
+
+/// The Stribeck column: e^(−(θ̇/ω_s)²) sgn θ̇.
+fn stribeck_shape(rate: f64, stribeck: f64) -> f64 {
+    (-(rate / stribeck).powi(2)).exp() * rate.signum()
+}
+
+/// The fit at its Stribeck velocities `stribeck` linearized in them too: the regression
+/// with a column per arm of ∂τ/∂ω_s = ΔF_s e^(−(θ̇/ω_s)²) sgn θ̇ · 2 θ̇²/ω_s³ at `fit`'s
+/// ΔF_s. Its coefficients there are zero (the variable projection's optimum) and its
+/// covariance is every parameter's jointly with the Stribeck velocities (Golub and
+/// Pereyra 1973: the projected problem's covariance is the full one's), where the
+/// linear fit's own holds them fixed and reads its friction levels too precisely.
+/// Parameters 0..COLUMNS are `fit`'s, COLUMNS + i arm i's Stribeck velocity.
+pub fn joint_fit(rows: &[Row], stribeck: [f64; 3], fit: &Fit) -> Option<Fit> {
+    let mut r = Rows::new(COLUMNS + 3);
+    for row in rows {
+        let mut c = [0.0; COLUMNS + 3];
+        c[..COLUMNS].copy_from_slice(&row.columns);
+        let (w, shape) = (stribeck[row.arm], stribeck_shape(row.rate, stribeck[row.arm]));
+        c[10 + row.arm] = shape;
+        c[COLUMNS + row.arm] = fit.params[10 + row.arm] * shape * 2.0 * row.rate.powi(2) / w.powi(3);
+        r.push_at(row.block, &c, row.target);
+    }
+    solve(&r)
 }
 
 /// The fit at Stribeck velocities `stribeck` (rad/s, per arm).
