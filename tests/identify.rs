@@ -180,7 +180,7 @@ fn a_hidden_machine_is_identified_and_its_twin_follows_a_held_out_log() {
     // the analytic engine's rods are the closed form's: nothing is missing from them
     let (rods, rods_se) = value(&report, "rod_rotational_inertia_kg_m2", None);
     assert!(rods.abs() <= 3.0 * rods_se, "the rods' missing inertia on the analytic engine: {rods} ± {rods_se}");
-    // the viscous dampings and Stribeck velocities are known to 8–11 % and 7–16 % (one
+    // the viscous dampings and Stribeck velocities are known to 8–11 % and 6–18 % (one
     // standard error) from this experiment at this current noise, so their 10 % is not
     // met on every draw (docs/twin-your-machine.md, "Not done yet")
 
