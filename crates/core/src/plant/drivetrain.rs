@@ -19,7 +19,8 @@
 //! - **multirate** (the default): the physics step is cut into sub-steps of at most
 //!   `[physics] contact_step_s` (default [`DEFAULT_CONTACT_STEP_S`], 20 at 1 ms), in
 //!   which the three motor sides, their motors (so the back-EMF follows a bounce) and a
-//!   stand-in for the arms advance together by symplectic Euler. The stand-in is the arms' own dynamics linearized over the step:
+//!   stand-in for the arms advance together by symplectic Euler. The stand-in is the
+//!   arms' own dynamics linearized over the step:
 //!   the true mechanism's mass matrix at the step's start (Codourey's closed form, which
 //!   couples the arms through the platform) and the rest of their acceleration (gravity,
 //!   rods, friction, loads) as the last step showed it. The mechanism takes each gear's

@@ -288,10 +288,10 @@ pub fn refine(
     let x = found.x.clone();
     let r = found.residuals.clone().unwrap_or_else(|| r0.clone());
     let (start_cost, end_cost) = (cost(&r0), cost(&r));
-    // standard errors: the block sandwich at the solution (`BLOCK_S`)
+    // standard errors: the block sandwich at the solution (`BLOCK_S`); every replay of
+    // the logs has the first one's samples, so its blocks serve
     use crate::study::levenberg::Residuals;
-    let blocks: Vec<usize> =
-        simulator.replays(&x, Engine::Analytic).map(|replays| simulator.blocked(&replays).map(|(b, _)| b).collect()).unwrap_or_default();
+    let blocks: Vec<usize> = simulator.blocked(&first).map(|(b, _)| b).collect();
     let errors = refining
         .jacobian(&x, &r)
         .filter(|_| blocks.len() == r.len())

@@ -140,18 +140,26 @@ pub fn rows(m: &Measurements, columns: &ColumnDynamics, tau: &[[f64; 3]]) -> Vec
 
 /// The regression at Stribeck velocities `stribeck` (rad/s, per arm).
 pub fn regression(rows: &[Row], stribeck: [f64; 3]) -> Rows {
-    let mut r = Rows::new(COLUMNS);
+    regression_of(rows, stribeck, None)
+}
+
+/// The regression at `stribeck`, with a column per arm of ∂τ/∂ω_s at `linearized`'s
+/// ΔF_s after the COLUMNS when given (`joint_fit`).
+fn regression_of(rows: &[Row], stribeck: [f64; 3], linearized: Option<&Fit>) -> Rows {
+    let width = COLUMNS + if linearized.is_some() { 3 } else { 0 };
+    let mut r = Rows::new(width);
+    let mut c = vec![0.0; width];
     for row in rows {
-        let mut c = row.columns;
-        c[10 + row.arm] = stribeck_shape(row.rate, stribeck[row.arm]);
+        c[..COLUMNS].copy_from_slice(&row.columns);
+        let (w, shape) = (stribeck[row.arm], (-(row.rate / stribeck[row.arm]).powi(2)).exp() * row.rate.signum());
+        c[10 + row.arm] = shape;
+        if let Some(fit) = linearized {
+            c[COLUMNS..].fill(0.0);
+            c[COLUMNS + row.arm] = fit.params[10 + row.arm] * shape * 2.0 * row.rate.powi(2) / w.powi(3);
+        }
         r.push_at(row.block, &c, row.target);
     }
     r
-}
-
-/// The Stribeck column: e^(−(θ̇/ω_s)²) sgn θ̇.
-fn stribeck_shape(rate: f64, stribeck: f64) -> f64 {
-    (-(rate / stribeck).powi(2)).exp() * rate.signum()
 }
 
 /// The fit at its Stribeck velocities `stribeck` linearized in them too: the regression
@@ -162,16 +170,7 @@ fn stribeck_shape(rate: f64, stribeck: f64) -> f64 {
 /// linear fit's own holds them fixed and reads its friction levels too precisely.
 /// Parameters 0..COLUMNS are `fit`'s, COLUMNS + i arm i's Stribeck velocity.
 pub fn joint_fit(rows: &[Row], stribeck: [f64; 3], fit: &Fit) -> Option<Fit> {
-    let mut r = Rows::new(COLUMNS + 3);
-    for row in rows {
-        let mut c = [0.0; COLUMNS + 3];
-        c[..COLUMNS].copy_from_slice(&row.columns);
-        let (w, shape) = (stribeck[row.arm], stribeck_shape(row.rate, stribeck[row.arm]));
-        c[10 + row.arm] = shape;
-        c[COLUMNS + row.arm] = fit.params[10 + row.arm] * shape * 2.0 * row.rate.powi(2) / w.powi(3);
-        r.push_at(row.block, &c, row.target);
-    }
-    solve(&r)
+    solve(&regression_of(rows, stribeck, Some(fit)))
 }
 
 /// The fit at Stribeck velocities `stribeck` (rad/s, per arm).
