@@ -116,11 +116,12 @@ fn a_hidden_machine_is_identified_and_its_twin_follows_a_held_out_log() {
         .args(["--budget", "800", "--json"])))
     .unwrap();
     // the start (every coefficient equal) leaves the gears' torques on one side of their
-    // play and pays the penalty; the search ends well conditioned (5.3 measured)
+    // play and pays the penalty; the search ends well conditioned (5.6 measured)
     let (cond, start) = (design["design"]["condition"].as_f64().unwrap(), design["design"]["start_condition"].as_f64().unwrap());
     assert!(start >= 1e6, "the start is penalized: {start}");
     assert!(cond < 10.0, "the search conditions the regressor: {cond}");
-    // within half the URDF's 8.5 rad/s, and 70 % of the drives' peak torque (22.5 N m)
+    // within half the URDF's 8.5 rad/s, and 70 % of the drives' peak torque (22.5 N m),
+    // the rotors' own inertial torque counted (14.6 N m measured)
     assert!(design["design"]["peak_rate_rad_s"].as_f64().unwrap() <= 0.5 * 8.5 + 1e-9);
     assert!(design["design"]["peak_torque_nm"].as_f64().unwrap() <= 0.7 * 22.5 + 1e-9);
 
@@ -180,9 +181,10 @@ fn a_hidden_machine_is_identified_and_its_twin_follows_a_held_out_log() {
     // the analytic engine's rods are the closed form's: nothing is missing from them
     let (rods, rods_se) = value(&report, "rod_rotational_inertia_kg_m2", None);
     assert!(rods.abs() <= 3.0 * rods_se, "the rods' missing inertia on the analytic engine: {rods} ± {rods_se}");
-    // the viscous dampings and Stribeck velocities are known to 8–11 % and 6–18 % (one
+    // the viscous dampings and Stribeck velocities are known to 8–9 % and 7–16 % (one
     // standard error) from this experiment at this current noise, so their 10 % is not
-    // met on every draw (docs/twin-your-machine.md, "Not done yet")
+    // met on every draw, and an experiment long enough for it puts the gears past 3 σ
+    // (docs/twin-your-machine.md, "What is out of reach")
 
     let v = &report["validation"];
     let (nominal, identified) = (v["nominal_rms_deg"].as_f64().unwrap(), v["identified_rms_deg"].as_f64().unwrap());
@@ -190,8 +192,8 @@ fn a_hidden_machine_is_identified_and_its_twin_follows_a_held_out_log() {
 
     // the output-error refinement on the same log: the simulations follow the log more
     // closely than the least squares' machine, the refined twin follows the held-out log
-    // no worse, and the keys stay within their bounds (measured: cost 7.49 -> 4.91 noise
-    // units, the held-out free run 0.00688° -> 0.00678°, masses within 0.2 %)
+    // no worse, and the keys stay within their bounds (measured: cost 7.98 -> 5.51 noise
+    // units, the held-out free run 0.00696° -> 0.00666°, masses within 0.3 %)
     let refined: serde_json::Value = serde_json::from_str(&ok(bin()
         .arg("identify")
         .arg(&log)

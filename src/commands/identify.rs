@@ -229,7 +229,7 @@ fn run_design(scenario_path: &Path, out: Option<PathBuf>, harmonics: usize, budg
     if !(1..=10).contains(&harmonics) {
         return Err(Error::Input(format!("--harmonics {harmonics}: give 1 to 10")));
     }
-    let d = design(&model, scenario.payload_kg, harmonics, &DesignLimits::default(), budget, seed)?;
+    let d = design(&model, scenario.payload_kg, harmonics, &DesignLimits::for_scenario(&scenario), budget, seed)?;
     let out = out.unwrap_or_else(|| PathBuf::from("out/identify/excitation.toml"));
     let dir = out.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(Path::new("."));
     std::fs::create_dir_all(dir).map_err(|e| Error::Write { file: out.clone(), reason: e.to_string() })?;

@@ -3,14 +3,17 @@
 //! 1997 do: the objective is the condition number of the regressor of `rigid_body.rs`
 //! (columns scaled to unit norm), over one period of the series at the designed rates.
 //! A candidate that leaves the workspace, passes the share of the joints' speed limit or
-//! of the drives' peak torque that [`DesignLimits`] allows, or leaves a gear's torque on
-//! one side of its play, is refused by a penalty.
+//! of the drives' peak torque that [`DesignLimits`] allows (the mechanism's torque and,
+//! on a compliant gear, the rotor's own, `rigid_body::ColumnDynamics::drive_torques`),
+//! or leaves a gear's torque on one side of its play (on the nominal machine, and with
+//! the most unknown payload the scenario may carry), is refused by a penalty.
 
 use serde::Serialize;
 
 use super::least_squares::condition;
 use super::measurements::{ArmSignals, Measurements};
 use super::rigid_body;
+use crate::config::Scenario;
 use crate::error::{Error, Result};
 use crate::model::DeltaModel;
 use crate::robot::JointKind;
@@ -26,12 +29,31 @@ pub struct DesignLimits {
     pub torque_share: f64,
     /// Kept from the URDF's joint limits (rad).
     pub joint_margin_rad: f64,
+    /// The most unknown payload the machine may carry (kg): every gear's torque must
+    /// still reverse with it on the platform, or a heavy machine's play never shows.
+    pub unknown_payload_kg: f64,
 }
 
 impl Default for DesignLimits {
     fn default() -> Self {
         // half the speed and 70 % of the torque leave the loop room to track
-        DesignLimits { speed_share: 0.5, torque_share: 0.7, joint_margin_rad: 0.05 }
+        DesignLimits { speed_share: 0.5, torque_share: 0.7, joint_margin_rad: 0.05, unknown_payload_kg: 0.0 }
+    }
+}
+
+impl DesignLimits {
+    /// The defaults, with the most unknown payload `scenario` may put on the machine: its
+    /// `[plant]` one, or the top of its `[uncertainty]` range. On the shipped spread (0 to
+    /// 1 kg) a design that reversed every gear on the nominal machine left gear 2's
+    /// torque on one side of its play on 14 plants of 20.
+    pub fn for_scenario(scenario: &Scenario) -> Self {
+        let spread = scenario
+            .uncertainty
+            .as_ref()
+            .and_then(|u| crate::study::uncertainty::dimensions(u).ok())
+            .and_then(|dims| dims.iter().find(|d| d.key == "unknown_payload_kg").map(|d| d.distribution.range().1));
+        let most = spread.unwrap_or(0.0).max(scenario.plant.unknown_payload_kg);
+        DesignLimits { unknown_payload_kg: most.max(0.0), ..DesignLimits::default() }
     }
 }
 
@@ -45,7 +67,8 @@ pub struct Design {
     /// The regressor's condition number, and the same of the start (all harmonics equal).
     pub condition: f64,
     pub start_condition: f64,
-    /// The peak joint speed (rad/s) and torque (N m) of the series.
+    /// The peak joint speed (rad/s) and drive torque (N m, the rotors' included) of the
+    /// series.
     pub peak_rate_rad_s: f64,
     pub peak_torque_nm: f64,
     pub evaluations: usize,
@@ -132,7 +155,8 @@ fn strokes_past_limits(
             Err(e) => Some(e.to_string()),
             Ok(j) => match columns.nominal_torques(&j.theta, &j.rate, &j.acceleration) {
                 None => Some("the closed form has no solution there".into()),
-                Some(tau) => (excess_at(model, limits, &j, &tau) > 0.0).then(|| "past the speed, torque or joint limits".into()),
+                Some(gear) => (excess_at(model, limits, &j, &columns.drive_torques(&gear, &j.acceleration)) > 0.0)
+                    .then(|| "past the speed, torque or joint limits".into()),
             },
         };
         passed.map(|why| format!("the reversals and sweeps at t = {t:.2} s: {why}"))
@@ -147,16 +171,21 @@ fn evaluate(model: &DeltaModel, columns: &rigid_body::ColumnDynamics, limits: &D
     let mut reference = JointReference::new(&model.kinematics);
     let mut arms: [ArmSignals; 3] = Default::default();
     let (mut peak_rate, mut peak_torque, mut excess) = (0.0f64, 0.0f64, 0.0f64);
-    let mut negative = [0usize; 3];
+    let (mut negative, mut negative_heavy) = ([0usize; 3], [0usize; 3]);
     let n = 200;
     for k in 0..n {
         // the second period: past the fade-in, all harmonics at full amplitude
         let t = spec.fade_s.max(period) + period * k as f64 / n as f64;
         let Ok(j) = reference.at(&traj, t) else { return (1e12, 0.0, 0.0) };
-        let Some(tau) = columns.nominal_torques(&j.theta, &j.rate, &j.acceleration) else { return (1e12, 0.0, 0.0) };
+        let Some(gear) = columns.nominal_torques(&j.theta, &j.rate, &j.acceleration) else { return (1e12, 0.0, 0.0) };
+        let Some(heavy) = columns.torques_with_payload(&j.theta, &j.rate, &j.acceleration, limits.unknown_payload_kg) else {
+            return (1e12, 0.0, 0.0);
+        };
+        let tau = columns.drive_torques(&gear, &j.acceleration);
         excess += excess_at(model, limits, &j, &tau);
         for i in 0..3 {
-            negative[i] += usize::from(tau[i] < 0.0);
+            negative[i] += usize::from(gear[i] < 0.0);
+            negative_heavy[i] += usize::from(heavy[i] < 0.0);
             peak_rate = peak_rate.max(j.rate[i].abs());
             peak_torque = peak_torque.max(tau[i].abs());
             arms[i].theta.push(j.theta[i]);
@@ -165,10 +194,14 @@ fn evaluate(model: &DeltaModel, columns: &rigid_body::ColumnDynamics, limits: &D
             arms[i].capped.push(false);
         }
     }
-    // every gear's torque must reverse for its play to show
-    for n_neg in negative {
+    // every gear's torque must reverse for its play to show, the heaviest machine's too:
+    // each gear is held to the lesser of its two shares
+    let reversed = |n_neg: usize| {
         let share = n_neg as f64 / n as f64;
-        excess += (MIN_REVERSED_SHARE - share.min(1.0 - share)).max(0.0) * 10.0;
+        share.min(1.0 - share)
+    };
+    for (a, b) in negative.into_iter().zip(negative_heavy) {
+        excess += (MIN_REVERSED_SHARE - reversed(a).min(reversed(b))).max(0.0) * 10.0;
     }
     let m = Measurements { arms, arm_encoder: false, samples: n, dt_s: period / n as f64 };
     let zeros = vec![[0.0; 3]; n];
@@ -212,4 +245,42 @@ pub fn design(model: &DeltaModel, payload_kg: f64, harmonics: usize, limits: &De
         )));
     }
     Ok(Design { spec, condition, start_condition, peak_rate_rad_s, peak_torque_nm, evaluations: budget })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn shipped(path: &str) -> std::path::PathBuf {
+        std::path::Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/../..")).join(path)
+    }
+
+    /// The gears must reverse with the most payload the scenario's spread puts on the
+    /// platform: the robustness spread's 1 kg, none where the scenario has no spread.
+    #[test]
+    fn the_heaviest_machine_is_the_spreads() {
+        let spread = Scenario::load(&shipped("scenarios/robustness_disturbance.toml")).unwrap();
+        assert_eq!(DesignLimits::for_scenario(&spread).unknown_payload_kg, 1.0);
+        let plain = Scenario::load(&shipped("scenarios/paper_step.toml")).unwrap();
+        assert_eq!(DesignLimits::for_scenario(&plain).unknown_payload_kg, 0.0);
+    }
+
+    /// On the shipped compliant drivetrain the rotors are the motors' side, not the arms':
+    /// the torque a drive delivers is the gear's plus its rotor's inertial torque, which
+    /// the design holds to the limits (it had seen only the gear's, and on the hidden
+    /// machine the shipped experiment drove arms 2 and 3 to 17 A, past the gearhead's cap).
+    #[test]
+    fn the_drives_pay_for_their_rotors() {
+        let model = DeltaModel::load(&shipped("models/delta.urdf")).unwrap();
+        let columns = rigid_body::ColumnDynamics::of(&model, 0.0);
+        let rotor = model.mechanism.actuators[0].reflected_inertia_kg_m2();
+        assert!(rotor > 0.1, "the shipped rotor reflects {rotor} kg m²");
+        let (theta, rate, acc) = ([0.3, 0.4, 0.5], [1.0, -2.0, 0.5], [20.0, -10.0, 40.0]);
+        let gear = columns.nominal_torques(&theta, &rate, &acc).unwrap();
+        let drive = columns.drive_torques(&gear, &acc);
+        for i in 0..3 {
+            let r = model.mechanism.actuators[i].reflected_inertia_kg_m2();
+            assert!((drive[i] - gear[i] - r * acc[i]).abs() < 1e-12, "arm {i}: {} against {}", drive[i], gear[i] + r * acc[i]);
+        }
+    }
 }

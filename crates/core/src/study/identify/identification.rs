@@ -68,6 +68,12 @@ pub const ROD_INERTIA_KEY: &str = "rod_rotational_inertia_kg_m2";
 /// The most times the windings' fit is repeated at its own estimate.
 const WINDING_ROUNDS: usize = 5;
 
+/// Of the gearhead's cap, the torque past which a sample may have been capped. The 40 Hz
+/// low-pass of the current it is held against keeps under a third of the current's noise
+/// (0.09 A of 1 % of 30 A), so 3 % of the cap's 11 A is some four of its σ, and the
+/// filter rounds a torque peak at the series' few hertz by far less.
+const CAP_SHARE: f64 = 0.97;
+
 /// Above this, two estimates are reported as hard to tell apart.
 const CORRELATED: f64 = 0.9;
 
@@ -93,7 +99,7 @@ pub fn identify(model: &DeltaModel, known_payload_kg: f64, logs: &[MachineLog]) 
                     inductance_h: actuators[i].motor.inductance_h,
                     back_emf_v_s_per_rad: windings[i].1 * actuators[i].gearhead.ratio,
                 });
-                Measurements::of(log, Filtering::default_for(log.header.sample_rate_hz), w, cap_currents(actuators))
+                Measurements::of(log, Filtering::default_for(log.header.sample_rate_hz), w, cap_currents(actuators, windings))
             })
             .collect::<Result<Vec<_>>>()?;
         Ok(merge(&each))
@@ -352,12 +358,15 @@ impl Identification {
     }
 }
 
-/// The current above which each arm's torque may be at the gearhead's cap: 90 % of the
-/// cap over a torque constant 5 % above the catalogue's (the spread a machine's may have).
-fn cap_currents(actuators: &[crate::robot::ActuatorSpec]) -> [f64; 3] {
+/// The current above which each arm's torque may be at the gearhead's cap, with each
+/// winding's (R, K_e) as the fit has them: `CAP_SHARE` of the cap over K_e N η, η the
+/// catalogue's. The catalogue gives the gearhead's greatest efficiency (maxon's "max.
+/// efficiency"), so a real one's cap current is at least this; K_e is the voltages' (in
+/// SI the torque constant), known to a few 0.01 %.
+fn cap_currents(actuators: &[crate::robot::ActuatorSpec], windings: [(f64, f64); 3]) -> [f64; 3] {
     [0, 1, 2].map(|i| {
         let a = &actuators[i];
-        0.9 * a.gearhead.intermittent_torque_nm / (1.05 * a.motor.torque_constant_nm_per_a * a.gearhead.ratio * a.gearhead.efficiency)
+        CAP_SHARE * a.gearhead.intermittent_torque_nm / (windings[i].1 * a.gearhead.ratio * a.gearhead.efficiency)
     })
 }
 

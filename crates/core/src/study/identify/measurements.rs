@@ -72,7 +72,9 @@ impl Filtering {
 
 impl Measurements {
     /// `windings[i]`: arm i's winding, which says what the current did between samples;
-    /// `cap_current_a[i]`: the current above which arm i's torque may be capped.
+    /// `cap_current_a[i]`: the current above which arm i's torque may be capped, which
+    /// the current's low-pass is held against (the raw current's noise would reach it
+    /// where the torque never did).
     /// The first and last `edge` samples are dropped (the filters' ends).
     pub fn of(log: &MachineLog, filtering: Filtering, windings: [Winding; 3], cap_current_a: [f64; 3]) -> Result<Self> {
         let motor = log.encoder(EncoderLocation::Motor).ok_or_else(|| {
@@ -117,8 +119,9 @@ impl Measurements {
                 }
             });
             // a capped sample taints what the filter spreads it over
+            let torque = filter.apply(&torque_current);
             let mut near_cap = vec![false; n];
-            for k in (0..n).filter(|k| raw_current[*k].abs() >= cap_current_a[i]) {
+            for k in (0..n).filter(|k| torque[*k].abs() >= cap_current_a[i]) {
                 near_cap[k.saturating_sub(edge)..(k + edge).min(n)].iter_mut().for_each(|c| *c = true);
             }
             ArmSignals {
@@ -129,7 +132,7 @@ impl Measurements {
                 motor_theta: pick(&m),
                 motor_acceleration: pick(&derivative(&m_rate, dt)),
                 motor_rate: pick(&m_rate),
-                current: pick(&filter.apply(&torque_current)),
+                current: pick(&torque),
                 electrical,
             }
         });

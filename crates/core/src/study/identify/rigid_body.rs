@@ -68,11 +68,15 @@ pub struct ColumnDynamics {
     heavier: DeltaDynamics,
     /// Per arm, the angle to turn from a reversal before sliding steadily (rad).
     settling_rad: [f64; 3],
+    /// Per arm, the reflected rotor inertia the dynamics leave to the motor side (a
+    /// compliant gear's; kg m²).
+    rotor_off_arm_kg_m2: [f64; 3],
 }
 
 impl ColumnDynamics {
     pub fn of(model: &DeltaModel, known_payload_kg: f64) -> Self {
         let rotors = [0, 1, 2].map(|i| TruePlant::nominal(model, known_payload_kg).rotor_on_arm_kg_m2(i));
+        let rotor_off_arm_kg_m2 = [0, 1, 2].map(|i| model.mechanism.actuators[i].reflected_inertia_kg_m2() - rotors[i]);
         let dynamics = |dev: &PlantSection, extra_kg: f64| {
             let t = TruePlant::new(model, known_payload_kg + extra_kg, dev);
             DeltaDynamics::new(&t.kinematics, &t.masses, rotors, t.payload_kg)
@@ -91,12 +95,28 @@ impl ColumnDynamics {
             scaled,
             heavier: dynamics(&PlantSection::default(), 1.0),
             settling_rad,
+            rotor_off_arm_kg_m2,
         }
     }
 
-    /// The nominal machine's inverse dynamics (N m).
+    /// The nominal machine's inverse dynamics: the torque each gear passes to its arm (N m).
     pub fn nominal_torques(&self, theta: &[f64; 3], rate: &[f64; 3], acc: &[f64; 3]) -> Option<[f64; 3]> {
         self.nominal.inverse(theta, rate, acc)
+    }
+
+    /// The gears' torques on the nominal machine with `extra_kg` more on the platform
+    /// (N m): the dynamics are affine in the payload, so the 1 kg column scales.
+    pub fn torques_with_payload(&self, theta: &[f64; 3], rate: &[f64; 3], acc: &[f64; 3], extra_kg: f64) -> Option<[f64; 3]> {
+        let (base, heavier) = (self.nominal.inverse(theta, rate, acc)?, self.heavier.inverse(theta, rate, acc)?);
+        Some([0, 1, 2].map(|i| base[i] + extra_kg * (heavier[i] - base[i])))
+    }
+
+    /// The torque each drive delivers at its gear's output when the gears pass `gear`
+    /// at arm accelerations `acc` (N m): where a compliant gear keeps the rotor on the
+    /// motor side, the rotor's own inertial torque comes on top, and the current pays for
+    /// it too (on the shipped drivetrain 0.13 kg m² reflected, four times an upper arm).
+    pub fn drive_torques(&self, gear: &[f64; 3], acc: &[f64; 3]) -> [f64; 3] {
+        [0, 1, 2].map(|i| gear[i] + self.rotor_off_arm_kg_m2[i] * acc[i])
     }
 }
 
