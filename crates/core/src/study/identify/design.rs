@@ -41,6 +41,16 @@ impl Default for DesignLimits {
     }
 }
 
+/// The most a draw of `d` gives: its upper bound, or an unclipped normal's 99.9 % point.
+fn most_of(d: &crate::study::distribution::Distribution) -> f64 {
+    let top = d.range().1;
+    if top.is_finite() {
+        top
+    } else {
+        d.quantile(0.999)
+    }
+}
+
 impl DesignLimits {
     /// The defaults, with the most unknown payload `scenario` may put on the machine: its
     /// `[plant]` one, or the top of its `[uncertainty]` range. On the shipped spread (0 to
@@ -51,7 +61,7 @@ impl DesignLimits {
             .uncertainty
             .as_ref()
             .and_then(|u| crate::study::uncertainty::dimensions(u).ok())
-            .and_then(|dims| dims.iter().find(|d| d.key == "unknown_payload_kg").map(|d| d.distribution.range().1));
+            .and_then(|dims| dims.iter().find(|d| d.key == "unknown_payload_kg").map(|d| most_of(&d.distribution)));
         let most = spread.unwrap_or(0.0).max(scenario.plant.unknown_payload_kg);
         DesignLimits { unknown_payload_kg: most.max(0.0), ..DesignLimits::default() }
     }
@@ -178,7 +188,7 @@ fn evaluate(model: &DeltaModel, columns: &rigid_body::ColumnDynamics, limits: &D
         let t = spec.fade_s.max(period) + period * k as f64 / n as f64;
         let Ok(j) = reference.at(&traj, t) else { return (1e12, 0.0, 0.0) };
         let Some(gear) = columns.nominal_torques(&j.theta, &j.rate, &j.acceleration) else { return (1e12, 0.0, 0.0) };
-        let Some(heavy) = columns.torques_with_payload(&j.theta, &j.rate, &j.acceleration, limits.unknown_payload_kg) else {
+        let Some(heavy) = columns.with_payload(&gear, &j.theta, &j.rate, &j.acceleration, limits.unknown_payload_kg) else {
             return (1e12, 0.0, 0.0);
         };
         let tau = columns.drive_torques(&gear, &j.acceleration);
@@ -263,6 +273,9 @@ mod tests {
         assert_eq!(DesignLimits::for_scenario(&spread).unknown_payload_kg, 1.0);
         let plain = Scenario::load(&shipped("scenarios/paper_step.toml")).unwrap();
         assert_eq!(DesignLimits::for_scenario(&plain).unknown_payload_kg, 0.0);
+        // an unclipped normal has no top: its 99.9 % point stands for it
+        let normal = crate::study::distribution::Distribution::Normal { mean: 0.5, sd: 0.1, clip: None };
+        assert!((most_of(&normal) - (0.5 + 3.090 * 0.1)).abs() < 1e-3, "{}", most_of(&normal));
     }
 
     /// On the shipped compliant drivetrain the rotors are the motors' side, not the arms':

@@ -104,11 +104,15 @@ impl ColumnDynamics {
         self.nominal.inverse(theta, rate, acc)
     }
 
-    /// The gears' torques on the nominal machine with `extra_kg` more on the platform
-    /// (N m): the dynamics are affine in the payload, so the 1 kg column scales.
-    pub fn torques_with_payload(&self, theta: &[f64; 3], rate: &[f64; 3], acc: &[f64; 3], extra_kg: f64) -> Option<[f64; 3]> {
-        let (base, heavier) = (self.nominal.inverse(theta, rate, acc)?, self.heavier.inverse(theta, rate, acc)?);
-        Some([0, 1, 2].map(|i| base[i] + extra_kg * (heavier[i] - base[i])))
+    /// The gears' torques with `extra_kg` more on the platform, from the nominal ones
+    /// `gear` at the same state (N m): the dynamics are affine in the payload, so the
+    /// 1 kg column scales.
+    pub fn with_payload(&self, gear: &[f64; 3], theta: &[f64; 3], rate: &[f64; 3], acc: &[f64; 3], extra_kg: f64) -> Option<[f64; 3]> {
+        if extra_kg == 0.0 {
+            return Some(*gear);
+        }
+        let heavier = self.heavier.inverse(theta, rate, acc)?;
+        Some([0, 1, 2].map(|i| gear[i] + extra_kg * (heavier[i] - gear[i])))
     }
 
     /// The torque each drive delivers at its gear's output when the gears pass `gear`
