@@ -39,8 +39,13 @@ winding_resistance_scale = [1.1, 1.15, 1.05]
 /// 5 µs 0.015 / 0.008 / 0.030 % (docs/twin-your-machine.md). A log standing for a real
 /// machine is written converged.
 fn as_hidden_machine(text: &str) -> String {
+    as_hidden_machine_at(text, "5e-6")
+}
+
+/// The hidden machine with its windings in sub-steps of `contact_step_s`.
+fn as_hidden_machine_at(text: &str, contact_step_s: &str) -> String {
     assert!(text.contains("[physics]\n"), "the scenario has a [physics] table");
-    format!("{}{HIDDEN}", text.replacen("[physics]\n", "[physics]\ncontact_step_s = 5e-6\n", 1))
+    format!("{}{HIDDEN}", text.replacen("[physics]\n", &format!("[physics]\ncontact_step_s = {contact_step_s}\n"), 1))
 }
 
 /// `scenario`'s text on the analytic engine (the model identification assumes), with the
@@ -59,6 +64,34 @@ fn with_sensors(text: &str) -> String {
         true => text.replacen("[sensors]\n", &format!("[sensors]\n{sensors}"), 1),
         false => format!("{text}\n[sensors]\n{sensors}"),
     }
+}
+
+/// Every identifiable key of `report` within 3 standard errors of the hidden machine's
+/// value (the Stribeck velocities where kept) and within 5 % (the windings and the
+/// gears), 10 % (the masses and the Coulomb and static levels) and `friction` (the
+/// viscous dampings and Stribeck velocities) of it; the rods' missing inertia, none on
+/// the analytic engine, within 3 standard errors of zero.
+fn identified_within(report: &serde_json::Value, friction: f64) {
+    let keys: [(&str, &[f64], f64); 10] = [
+        ("torque_constant_scale", &[0.95, 1.04, 0.98], 0.05),
+        ("winding_resistance_scale", &[1.1, 1.15, 1.05], 0.05),
+        ("backlash_scale", &[1.1, 0.9, 1.2], 0.05),
+        ("gear_stiffness_scale", &[0.9, 1.1, 1.05], 0.05),
+        ("upper_arm_mass_scale", &[1.08, 0.94, 1.05], 0.10),
+        ("unknown_payload_kg", &[0.4], 0.10),
+        ("coulomb_friction_scale", &[1.3, 0.8, 1.1], 0.10),
+        ("static_friction_scale", &[1.1, 0.95, 1.05], 0.10),
+        ("viscous_damping_scale", &[1.2, 0.85, 1.1], friction),
+        ("stribeck_velocity_scale", &[1.2, 0.9, 1.1], friction),
+    ];
+    for (key, truth, tolerance) in keys {
+        if tolerance.is_finite() {
+            within(report, key, truth, tolerance);
+        }
+        within_sigmas(report, key, truth, 3.0);
+    }
+    let (rods, rods_se) = value(report, "rod_rotational_inertia_kg_m2", None);
+    assert!(rods.abs() <= 3.0 * rods_se, "the rods' missing inertia on the analytic engine: {rods} ± {rods_se}");
 }
 
 fn value(report: &serde_json::Value, key: &str, arm: Option<usize>) -> (f64, f64) {
@@ -107,14 +140,7 @@ fn a_hidden_machine_is_identified_and_its_twin_follows_a_held_out_log() {
     let d = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("identify");
     std::fs::create_dir_all(&d).unwrap();
     // the experiment, designed on the nominal model
-    let exc = d.join("excitation.toml");
-    let design: serde_json::Value = serde_json::from_str(&ok(bin()
-        .args(["identify", "design"])
-        .arg(common::root().join("scenarios/paper_step.toml"))
-        .arg("--out")
-        .arg(&exc)
-        .args(["--budget", "800", "--json"])))
-    .unwrap();
+    let (exc, design) = designed(&d, &[]);
     // the start (every coefficient equal) leaves the gears' torques on one side of their
     // play and pays the penalty; the search ends well conditioned (5.6 measured)
     let (cond, start) = (design["design"]["condition"].as_f64().unwrap(), design["design"]["start_condition"].as_f64().unwrap());
@@ -126,13 +152,7 @@ fn a_hidden_machine_is_identified_and_its_twin_follows_a_held_out_log() {
     assert!(design["design"]["peak_torque_nm"].as_f64().unwrap() <= 0.7 * 22.5 + 1e-9);
 
     // run on the hidden machine, logged
-    let exc_text = on_the_machine(&std::fs::read_to_string(&exc).unwrap());
-    let twin = d.join("excitation_twin.toml");
-    std::fs::write(&twin, &exc_text).unwrap();
-    let hidden = d.join("hidden.toml");
-    std::fs::write(&hidden, as_hidden_machine(&exc_text)).unwrap();
-    let log = d.join("excitation.csv");
-    ok(bin().arg("run").arg(&hidden).arg("--log").arg(&log));
+    let (twin, log, exc_text) = logged_on_the_hidden_machine(&d, &exc, "5e-6");
 
     // a held-out log: the cleaning pass (without its jet, which the twin's scenario lacks)
     let pass = std::fs::read_to_string(common::root().join("scenarios/cleaning_pass.toml")).unwrap();
@@ -157,34 +177,10 @@ fn a_hidden_machine_is_identified_and_its_twin_follows_a_held_out_log() {
         .arg("--json")))
     .unwrap();
 
-    // every identifiable key within 3 standard errors of the truth (the Stribeck
-    // velocities where kept), and within 5 % (the windings and the gears) or 10 % (the
-    // masses and the Coulomb and static levels) of it
-    let keys: [(&str, &[f64], f64); 10] = [
-        ("torque_constant_scale", &[0.95, 1.04, 0.98], 0.05),
-        ("winding_resistance_scale", &[1.1, 1.15, 1.05], 0.05),
-        ("backlash_scale", &[1.1, 0.9, 1.2], 0.05),
-        ("gear_stiffness_scale", &[0.9, 1.1, 1.05], 0.05),
-        ("upper_arm_mass_scale", &[1.08, 0.94, 1.05], 0.10),
-        ("unknown_payload_kg", &[0.4], 0.10),
-        ("coulomb_friction_scale", &[1.3, 0.8, 1.1], 0.10),
-        ("static_friction_scale", &[1.1, 0.95, 1.05], 0.10),
-        ("viscous_damping_scale", &[1.2, 0.85, 1.1], f64::INFINITY),
-        ("stribeck_velocity_scale", &[1.2, 0.9, 1.1], f64::INFINITY),
-    ];
-    for (key, truth, tolerance) in keys {
-        if tolerance.is_finite() {
-            within(&report, key, truth, tolerance);
-        }
-        within_sigmas(&report, key, truth, 3.0);
-    }
-    // the analytic engine's rods are the closed form's: nothing is missing from them
-    let (rods, rods_se) = value(&report, "rod_rotational_inertia_kg_m2", None);
-    assert!(rods.abs() <= 3.0 * rods_se, "the rods' missing inertia on the analytic engine: {rods} ± {rods_se}");
-    // the viscous dampings and Stribeck velocities are known to 8–9 % and 7–16 % (one
-    // standard error) from this experiment at this current noise, so their 10 % is not
-    // met on every draw, and an experiment long enough for it puts the gears past 3 σ
-    // (docs/twin-your-machine.md, "What is out of reach")
+    // the viscous dampings and Stribeck velocities are known to 7–9 % and 7–15 % (one
+    // standard error) from this 190 s experiment at this current noise, so their 10 % is
+    // met on a longer one (below), not on every draw of this one
+    identified_within(&report, f64::INFINITY);
 
     let v = &report["validation"];
     let (nominal, identified) = (v["nominal_rms_deg"].as_f64().unwrap(), v["identified_rms_deg"].as_f64().unwrap());
@@ -192,8 +188,8 @@ fn a_hidden_machine_is_identified_and_its_twin_follows_a_held_out_log() {
 
     // the output-error refinement on the same log: the simulations follow the log more
     // closely than the least squares' machine, the refined twin follows the held-out log
-    // no worse, and the keys stay within their bounds (measured: cost 7.98 -> 5.51 noise
-    // units, the held-out free run 0.00696° -> 0.00666°, masses within 0.3 %)
+    // no worse, and the keys stay within their bounds (measured: cost 8.16 -> 5.71 noise
+    // units, the held-out free run 0.00697° -> 0.00667°, masses within 0.3 %)
     let refined: serde_json::Value = serde_json::from_str(&ok(bin()
         .arg("identify")
         .arg(&log)
@@ -271,6 +267,25 @@ fn a_hidden_machine_is_identified_and_its_twin_follows_a_held_out_log() {
     short_is_refused(&short, &twin);
 }
 
+/// The friction's 10 %, on the same design run longer: 400 periods and eight rounds of
+/// slow sweeps (2 984 s), with the machine's windings at 1 µs (at 5 µs their sub-step
+/// error, −0.01 % in the resistances, is 1.5–2 standard errors at this length). Every
+/// key comes back within 3 σ and its tolerance, the viscous dampings and the Stribeck
+/// velocities within 10 % among them (measured: viscous +3.4 / −3.6 / −0.2 %, σ 2.6–3.4 %;
+/// Stribeck −0.9 / −0.7 / +1.1 %, σ 1.3–3.7 %; the largest z the resistance 3's −2.7).
+#[test]
+fn fifty_minutes_of_experiment_pin_the_friction_within_ten_per_cent() {
+    let d = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("identify_long");
+    std::fs::create_dir_all(&d).unwrap();
+    let (exc, design) = designed(&d, &["--periods", "400", "--slow-sweeps", "8"]);
+    assert_eq!(design["duration_s"].as_f64().unwrap(), 2984.0);
+    let (twin, log, _) = logged_on_the_hidden_machine(&d, &exc, "1e-6");
+    let report = identified(&log, &twin, &d.join("machine.toml"));
+    // the log is 1.4 GB
+    std::fs::remove_file(&log).unwrap();
+    identified_within(&report, 0.10);
+}
+
 /// The PID tuned (budget 200, seed 1, as `scenarios/tune_paper.toml` ships) on the paper's
 /// step, disturbance and sine on the nominal machine and on the identified one, each
 /// tune's best judged on the hidden machine with the same cost: (nominal, identified).
@@ -342,6 +357,34 @@ fn on_rapier_the_rods_inertia_comes_back_and_the_masses_stay_true() {
     within(&report, "torque_constant_scale", &[0.95, 1.04, 0.98], 0.05);
     within(&report, "backlash_scale", &[1.1, 0.9, 1.2], 0.05);
     within(&report, "gear_stiffness_scale", &[0.9, 1.1, 1.05], 0.05);
+}
+
+/// `identify design` of the paper step (budget 800, seed 1) with `more` arguments, into
+/// `d`: the experiment's file and the command's report.
+fn designed(d: &Path, more: &[&str]) -> (PathBuf, serde_json::Value) {
+    let exc = d.join("excitation.toml");
+    let out = ok(bin()
+        .args(["identify", "design"])
+        .arg(common::root().join("scenarios/paper_step.toml"))
+        .arg("--out")
+        .arg(&exc)
+        .args(["--budget", "800", "--json"])
+        .args(more));
+    (exc, serde_json::from_str(&out).unwrap())
+}
+
+/// The experiment `exc` as the twin runs it (`on_the_machine`), and run on the hidden
+/// machine with its windings at `contact_step_s`, logged: (the twin's file, the log, the
+/// twin's text).
+fn logged_on_the_hidden_machine(d: &Path, exc: &Path, contact_step_s: &str) -> (PathBuf, PathBuf, String) {
+    let exc_text = on_the_machine(&std::fs::read_to_string(exc).unwrap());
+    let twin = d.join("excitation_twin.toml");
+    std::fs::write(&twin, &exc_text).unwrap();
+    let hidden = d.join("hidden.toml");
+    std::fs::write(&hidden, as_hidden_machine_at(&exc_text, contact_step_s)).unwrap();
+    let log = d.join("excitation.csv");
+    ok(bin().arg("run").arg(&hidden).arg("--log").arg(&log));
+    (twin, log, exc_text)
 }
 
 /// `identify LOG --scenario SCENARIO --out OUT --json`'s report.

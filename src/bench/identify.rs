@@ -11,7 +11,7 @@ use crate::commands::run::{execute_scenario, RunOptions};
 use delta_twin_core::config::{excitation_scenario, Scenario};
 use delta_twin_core::machine_log::MachineLog;
 use delta_twin_core::sim::prepare;
-use delta_twin_core::study::identify::{design, identify, DesignLimits};
+use delta_twin_core::study::identify::{design, identify, DesignLimits, ExperimentLength};
 use delta_twin_core::{Error, Result};
 
 #[derive(Debug, Serialize)]
@@ -38,7 +38,7 @@ pub fn measure() -> Result<IdentifyBench> {
     let mut s = Scenario::load(&base)?;
     let model = prepare(&mut s)?;
     let started = Instant::now();
-    let d = design(&model, s.payload_kg, 5, &DesignLimits::for_scenario(&s), 800, 1)?;
+    let d = design(&model, s.payload_kg, 5, ExperimentLength::default(), &DesignLimits::for_scenario(&s), 800, 1)?;
     let design_s = started.elapsed().as_secs_f64();
     let text = excitation_scenario(&base, &d.spec, dir.path())?.replacen("[sensors]\n", "[sensors]\ncurrent_noise_a = 0.3\n", 1);
     let path = dir.path().join("excitation.toml");

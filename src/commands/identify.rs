@@ -18,7 +18,7 @@ use delta_twin_core::machine_log::MachineLog;
 use delta_twin_core::plant::EncoderLocation;
 use delta_twin_core::signals::TrajectorySpec;
 use delta_twin_core::sim::{prepare, replay, Fanout, ReplayDrive};
-use delta_twin_core::study::identify::{design, identify, over_plants, DesignLimits, Identification};
+use delta_twin_core::study::identify::{design, identify, over_plants, DesignLimits, ExperimentLength, Identification};
 use delta_twin_core::study::sweep::Spread;
 use delta_twin_core::{Error, Result};
 
@@ -65,6 +65,15 @@ pub enum IdentifyCommand {
         /// Evaluations of the search.
         #[arg(long, default_value_t = 1500)]
         budget: usize,
+        /// Whole periods of the Fourier series (2 s each): the viscous dampings' standard
+        /// errors fall as their square root.
+        #[arg(long, default_value_t = 32)]
+        periods: u32,
+        /// Rounds of slow sweeps (257 s each), where the shoulders turn at one to two
+        /// Stribeck velocities: the Stribeck velocities' standard errors fall as their
+        /// square root (docs/twin-your-machine.md, "How long").
+        #[arg(long, default_value_t = 0)]
+        slow_sweeps: u32,
         #[arg(long, default_value_t = 1)]
         seed: u64,
         #[arg(long)]
@@ -102,8 +111,8 @@ pub struct StudyArgs {
 
 pub fn run(args: IdentifyArgs) -> Result<()> {
     match args.command {
-        Some(IdentifyCommand::Design { scenario, out, harmonics, budget, seed, json }) => {
-            return run_design(&scenario, out, harmonics, budget, seed, json)
+        Some(IdentifyCommand::Design { scenario, out, harmonics, budget, periods, slow_sweeps, seed, json }) => {
+            return run_design(&scenario, out, harmonics, ExperimentLength { periods, slow_sweeps }, budget, seed, json)
         }
         Some(IdentifyCommand::Study(study)) => return run_study(study),
         None => {}
@@ -223,13 +232,24 @@ fn print_identification(f: &Identification, seconds: f64) {
     }
 }
 
-fn run_design(scenario_path: &Path, out: Option<PathBuf>, harmonics: usize, budget: usize, seed: u64, json: bool) -> Result<()> {
+fn run_design(
+    scenario_path: &Path,
+    out: Option<PathBuf>,
+    harmonics: usize,
+    length: ExperimentLength,
+    budget: usize,
+    seed: u64,
+    json: bool,
+) -> Result<()> {
     let mut scenario = Scenario::load_with(scenario_path, crate::cli::registry())?;
     let model = prepare(&mut scenario)?;
     if !(1..=10).contains(&harmonics) {
         return Err(Error::Input(format!("--harmonics {harmonics}: give 1 to 10")));
     }
-    let d = design(&model, scenario.payload_kg, harmonics, &DesignLimits::for_scenario(&scenario), budget, seed)?;
+    if length.periods == 0 {
+        return Err(Error::Input("--periods 0: the series needs at least one period".into()));
+    }
+    let d = design(&model, scenario.payload_kg, harmonics, length, &DesignLimits::for_scenario(&scenario), budget, seed)?;
     let out = out.unwrap_or_else(|| PathBuf::from("out/identify/excitation.toml"));
     let dir = out.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(Path::new("."));
     std::fs::create_dir_all(dir).map_err(|e| Error::Write { file: out.clone(), reason: e.to_string() })?;
@@ -239,10 +259,11 @@ fn run_design(scenario_path: &Path, out: Option<PathBuf>, harmonics: usize, budg
         print_json(&serde_json::json!({ "design": d, "out": out, "duration_s": d.spec.duration_s() }));
     } else {
         println!(
-            "excitation: {} harmonics of {} Hz over {} periods, then reversals; {:.1} s in all",
+            "excitation: {} harmonics of {} Hz over {} periods, then reversals and sweeps ({} rounds slow); {:.1} s in all",
             harmonics,
             d.spec.base_frequency_hz,
             d.spec.periods,
+            length.slow_sweeps,
             d.spec.duration_s()
         );
         println!(

@@ -101,11 +101,33 @@ pub const PERIODS: u32 = 32;
 const SWEEP_MM: f64 = 40.0;
 const SWEEP_SPEEDS_MM_S: [f64; 3] = [25.0, 50.0, 100.0];
 
+/// The slow sweeps' peak speeds (mm/s): about 0.022, 0.034 and 0.045 rad/s at the
+/// shoulders, 1.1 to 2.2 Stribeck velocities, where the Stribeck dip is all the friction
+/// shows of itself beyond the Coulomb level. Each round takes 257 s.
+const SLOW_SWEEP_SPEEDS_MM_S: [f64; 3] = [8.0, 12.0, 16.0];
+
+/// How long the experiment is: the series' periods and the rounds of slow sweeps.
+/// The standard errors fall as the square root of each: the viscous dampings' with the
+/// periods, the Stribeck velocities' with the slow sweeps (docs/twin-your-machine.md,
+/// "How long").
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+pub struct ExperimentLength {
+    pub periods: u32,
+    pub slow_sweeps: u32,
+}
+
+impl Default for ExperimentLength {
+    fn default() -> Self {
+        ExperimentLength { periods: PERIODS, slow_sweeps: 0 }
+    }
+}
+
 /// The series' shape: harmonics, base frequency, periods; its reversals and sweeps.
-pub fn base_spec(harmonics: usize) -> ExcitationSpec {
+pub fn base_spec(harmonics: usize, length: ExperimentLength) -> ExcitationSpec {
+    let slow = (0..length.slow_sweeps).flat_map(|_| SLOW_SWEEP_SPEEDS_MM_S);
     ExcitationSpec {
         base_frequency_hz: 0.5,
-        periods: PERIODS,
+        periods: length.periods,
         sine_mm: vec![[0.0; 3]; harmonics],
         cosine_mm: vec![[0.0; 3]; harmonics],
         fade_s: 0.5,
@@ -113,7 +135,7 @@ pub fn base_spec(harmonics: usize) -> ExcitationSpec {
         reversal_speed_mm_s: 5.0,
         dwell_s: 0.5,
         sweep_mm: SWEEP_MM,
-        sweep_speeds_mm_s: SWEEP_SPEEDS_MM_S.to_vec(),
+        sweep_speeds_mm_s: SWEEP_SPEEDS_MM_S.into_iter().chain(slow).collect(),
     }
 }
 
@@ -224,9 +246,18 @@ fn evaluate(model: &DeltaModel, columns: &rigid_body::ColumnDynamics, limits: &D
 }
 
 /// The experiment for `model` with `harmonics` harmonics, searched with `budget`
-/// evaluations from `seed`.
-pub fn design(model: &DeltaModel, payload_kg: f64, harmonics: usize, limits: &DesignLimits, budget: usize, seed: u64) -> Result<Design> {
-    let base = base_spec(harmonics);
+/// evaluations from `seed`. The search conditions one period, so `length` changes the
+/// experiment's length and not its coefficients.
+pub fn design(
+    model: &DeltaModel,
+    payload_kg: f64,
+    harmonics: usize,
+    length: ExperimentLength,
+    limits: &DesignLimits,
+    budget: usize,
+    seed: u64,
+) -> Result<Design> {
+    let base = base_spec(harmonics, length);
     let dim = 6 * harmonics;
     let start = vec![0.3; dim];
     // the regressor's dynamics, built once for every candidate
@@ -276,6 +307,19 @@ mod tests {
         // an unclipped normal has no top: its 99.9 % point stands for it
         let normal = crate::study::distribution::Distribution::Normal { mean: 0.5, sd: 0.1, clip: None };
         assert!((most_of(&normal) - (0.5 + 3.090 * 0.1)).abs() < 1e-3, "{}", most_of(&normal));
+    }
+
+    /// A period adds 2 s and a round of slow sweeps 257.25 s (three speeds' strokes of
+    /// 480 mm at 1.875 × their mean speed, nine dwells); the searched series is the same.
+    #[test]
+    fn the_length_adds_periods_and_slow_rounds() {
+        let short = base_spec(5, ExperimentLength::default());
+        let long = base_spec(5, ExperimentLength { periods: 400, slow_sweeps: 8 });
+        assert!((short.duration_s() - 190.0).abs() < 1e-9, "{}", short.duration_s());
+        assert!((long.duration_s() - (190.0 + 368.0 * 2.0 + 8.0 * 257.25)).abs() < 1e-9, "{}", long.duration_s());
+        assert_eq!(long.sweep_speeds_mm_s[..3], SWEEP_SPEEDS_MM_S);
+        assert_eq!(long.sweep_speeds_mm_s[3..6], SLOW_SWEEP_SPEEDS_MM_S);
+        assert_eq!(long.sweep_speeds_mm_s.len(), 3 + 8 * 3);
     }
 
     /// On the shipped compliant drivetrain the rotors are the motors' side, not the arms':

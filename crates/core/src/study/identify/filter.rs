@@ -56,6 +56,30 @@ pub fn derivative(x: &[f64], dt: f64) -> Vec<f64> {
         .collect()
 }
 
+/// Second differences at spacing `dt`, (x₊ − 2x + x₋)/dt²: the acceleration averaged
+/// over the two samples either side with a triangle's weights (the ends repeat their
+/// neighbours').
+pub fn second_derivative(x: &[f64], dt: f64) -> Vec<f64> {
+    let n = x.len();
+    (0..n)
+        .map(|k| {
+            let k = k.clamp(1, n.saturating_sub(2).max(1));
+            match n {
+                0..=2 => 0.0,
+                _ => (x[k + 1] - 2.0 * x[k] + x[k - 1]) / (dt * dt),
+            }
+        })
+        .collect()
+}
+
+/// Three-point smoothing with weights (w, 1 − 2w, w): a kernel's variance grows by 2w
+/// samples², which is how signals averaged over different spans are brought to one
+/// span (`measurements.rs`). The ends are kept.
+pub fn widen(x: &[f64], w: f64) -> Vec<f64> {
+    let n = x.len();
+    (0..n).map(|k| if k == 0 || k + 1 >= n { x[k] } else { w * (x[k - 1] + x[k + 1]) + (1.0 - 2.0 * w) * x[k] }).collect()
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -70,5 +94,26 @@ mod tests {
         assert!(worst < 2e-3, "a 2 Hz sine moves by {worst}");
         let left = (500..3500).map(|k| q[k].abs()).fold(0.0, f64::max);
         assert!(left < 1e-3, "a 200 Hz sine keeps {left}");
+    }
+
+    /// At the gear's 28 Hz ring the widened angle, the central difference's rate, the
+    /// widened second difference and a box mean over two samples (the torque's) scale a
+    /// sine alike; unwidened, the angle and the acceleration part from it by (ωh)²/6.
+    #[test]
+    fn the_widened_signals_share_the_torques_span() {
+        let (h, w) = (1e-3, std::f64::consts::TAU * 28.0);
+        let x: Vec<f64> = (0..200).map(|k| (w * k as f64 * h).sin()).collect();
+        let box_gain = (w * h).sin() / (w * h);
+        let k = 100;
+        let truth = (w * k as f64 * h).sin();
+        let angle = widen(&x, 1.0 / 6.0)[k] / truth;
+        let acceleration = widen(&second_derivative(&x, h), 1.0 / 12.0)[k] / (-w * w * truth);
+        let rate = derivative(&x, h)[k] / (w * (w * k as f64 * h).cos());
+        for (name, gain) in [("angle", angle), ("acceleration", acceleration), ("rate", rate)] {
+            assert!((gain / box_gain - 1.0).abs() < 2e-5, "{name}: {gain} against {box_gain}");
+        }
+        let point = second_derivative(&x, h)[k] / (-w * w * truth);
+        assert!((point / box_gain - 1.0).abs() > 2e-3, "the triangle alone: {point}");
+        assert!((1.0 / box_gain - 1.0).abs() > 4e-3, "a point value against the box: {box_gain}");
     }
 }

@@ -68,12 +68,6 @@ pub const ROD_INERTIA_KEY: &str = "rod_rotational_inertia_kg_m2";
 /// The most times the windings' fit is repeated at its own estimate.
 const WINDING_ROUNDS: usize = 5;
 
-/// Of the gearhead's cap, the torque past which a sample may have been capped. The 40 Hz
-/// low-pass of the current it is held against keeps under a third of the current's noise
-/// (0.09 A of 1 % of 30 A), so 3 % of the cap's 11 A is some four of its σ, and the
-/// filter rounds a torque peak at the series' few hertz by far less.
-const CAP_SHARE: f64 = 0.97;
-
 /// Above this, two estimates are reported as hard to tell apart.
 const CORRELATED: f64 = 0.9;
 
@@ -358,15 +352,15 @@ impl Identification {
     }
 }
 
-/// The current above which each arm's torque may be at the gearhead's cap, with each
-/// winding's (R, K_e) as the fit has them: `CAP_SHARE` of the cap over K_e N η, η the
-/// catalogue's. The catalogue gives the gearhead's greatest efficiency (maxon's "max.
-/// efficiency"), so a real one's cap current is at least this; K_e is the voltages' (in
-/// SI the torque constant), known to a few 0.01 %.
+/// The current at which each arm's drive holds its torque at the gearhead's cap, with
+/// each winding's (R, K_e) as the fit has them: the cap over K_e N η, η the catalogue's.
+/// The catalogue gives the gearhead's greatest efficiency (maxon's "max. efficiency"),
+/// so a real one's cap current is at least this; K_e is the voltages' (in SI the torque
+/// constant), known to a few 0.01 %.
 fn cap_currents(actuators: &[crate::robot::ActuatorSpec], windings: [(f64, f64); 3]) -> [f64; 3] {
     [0, 1, 2].map(|i| {
         let a = &actuators[i];
-        CAP_SHARE * a.gearhead.intermittent_torque_nm / (windings[i].1 * a.gearhead.ratio * a.gearhead.efficiency)
+        a.gearhead.intermittent_torque_nm / (windings[i].1 * a.gearhead.ratio * a.gearhead.efficiency)
     })
 }
 

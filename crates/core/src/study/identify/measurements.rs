@@ -4,11 +4,21 @@
 //! a few samples per cutoff period, so that the residuals are close to white and the
 //! standard errors mean what they say (Gautier 1997's "parallel decimation").
 
-use super::filter::{derivative, ZeroPhaseLowPass};
+use super::filter::{derivative, second_derivative, widen, ZeroPhaseLowPass};
 use super::winding::Winding;
 use crate::error::Result;
 use crate::machine_log::{columns, MachineLog};
 use crate::plant::EncoderLocation;
+
+/// Every signal of one equation is averaged over the same span, to second order. The
+/// torque is the current's mean over the intervals either side of a sample, a box two
+/// samples wide (variance h²/3), and a central difference is the same box over the rate.
+/// The angles are point values and a second difference weighs the acceleration with a
+/// triangle (h²/6), so they are widened by (1, 4, 1)/6 and (1, 10, 1)/12 to h²/3 too.
+/// Left apart, they disagree by (ωh)²/6 at ω: 0.5 % at the gear's 28 Hz ring, between
+/// the rotor's inertial torque and the twist.
+const ANGLE_WEIGHT: f64 = 1.0 / 6.0;
+const ACCELERATION_WEIGHT: f64 = 1.0 / 12.0;
 
 /// One arm's filtered signals at the kept samples.
 #[derive(Debug, Clone, Default)]
@@ -72,9 +82,18 @@ impl Filtering {
 
 impl Measurements {
     /// `windings[i]`: arm i's winding, which says what the current did between samples;
-    /// `cap_current_a[i]`: the current above which arm i's torque may be capped, which
-    /// the current's low-pass is held against (the raw current's noise would reach it
-    /// where the torque never did).
+    /// `cap_current_a[i]`: the current at which arm i's drive holds its torque at the
+    /// gearhead's intermittent rating (`plant/motor.rs`). Past it the current no longer
+    /// says the torque, so the samples near one whose low-passed current reaches it (the
+    /// low-pass's noise is 0.09 A at 1 % of 30 A) are marked capped. The cap itself, not
+    /// a share of it: a guard at 97 % dropped the strongest stretches of gear 1 on the
+    /// hidden machine, whose current peaked at 99 % of its cap and was never capped, and
+    /// without the rows that pin its stiffness the motor encoder's quantization in the
+    /// rest took it 0.19 % low with no current noise at all. Holding the torque at the
+    /// cap instead of leaving such samples out reads a brief capped peak, which the
+    /// low-pass rounds below the cap, as passed whole: over the shipped spread that took
+    /// gear 1's stiffness 0.3–0.5 % high on the plants that reach their caps
+    /// (docs/twin-your-machine.md).
     /// The first and last `edge` samples are dropped (the filters' ends).
     pub fn of(log: &MachineLog, filtering: Filtering, windings: [Winding; 3], cap_current_a: [f64; 3]) -> Result<Self> {
         let motor = log.encoder(EncoderLocation::Motor).ok_or_else(|| {
@@ -126,11 +145,11 @@ impl Measurements {
             }
             ArmSignals {
                 capped: kept.iter().map(|k| near_cap[*k]).collect(),
-                theta: pick(&a),
-                acceleration: pick(&derivative(&a_rate, dt)),
+                theta: pick(&widen(&a, ANGLE_WEIGHT)),
+                acceleration: pick(&widen(&second_derivative(&a, dt), ACCELERATION_WEIGHT)),
                 rate: pick(&a_rate),
-                motor_theta: pick(&m),
-                motor_acceleration: pick(&derivative(&m_rate, dt)),
+                motor_theta: pick(&widen(&m, ANGLE_WEIGHT)),
+                motor_acceleration: pick(&widen(&second_derivative(&m, dt), ACCELERATION_WEIGHT)),
                 motor_rate: pick(&m_rate),
                 current: pick(&torque),
                 electrical,

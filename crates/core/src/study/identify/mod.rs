@@ -16,7 +16,7 @@ mod rigid_body;
 mod study;
 mod winding;
 
-pub use design::{design, Design, DesignLimits};
+pub use design::{design, Design, DesignLimits, ExperimentLength};
 pub use filter::ZeroPhaseLowPass;
 pub use identification::{identify, Correlated, Estimate, Identification, ROD_INERTIA_KEY};
 pub use least_squares::{condition, solve, Fit, Rows};
