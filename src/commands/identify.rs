@@ -246,9 +246,6 @@ fn run_design(
     if !(1..=10).contains(&harmonics) {
         return Err(Error::Input(format!("--harmonics {harmonics}: give 1 to 10")));
     }
-    if length.periods == 0 {
-        return Err(Error::Input("--periods 0: the series needs at least one period".into()));
-    }
     let d = design(&model, scenario.payload_kg, harmonics, length, &DesignLimits::for_scenario(&scenario), budget, seed)?;
     let out = out.unwrap_or_else(|| PathBuf::from("out/identify/excitation.toml"));
     let dir = out.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(Path::new("."));

@@ -258,6 +258,9 @@ pub fn design(
     seed: u64,
 ) -> Result<Design> {
     let base = base_spec(harmonics, length);
+    if let Err((key, why)) = base.validate() {
+        return Err(Error::Input(format!("the experiment's {key}: {why}")));
+    }
     let dim = 6 * harmonics;
     let start = vec![0.3; dim];
     // the regressor's dynamics, built once for every candidate

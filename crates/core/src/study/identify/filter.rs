@@ -61,13 +61,13 @@ pub fn derivative(x: &[f64], dt: f64) -> Vec<f64> {
 /// neighbours').
 pub fn second_derivative(x: &[f64], dt: f64) -> Vec<f64> {
     let n = x.len();
+    if n < 3 {
+        return vec![0.0; n];
+    }
     (0..n)
         .map(|k| {
-            let k = k.clamp(1, n.saturating_sub(2).max(1));
-            match n {
-                0..=2 => 0.0,
-                _ => (x[k + 1] - 2.0 * x[k] + x[k - 1]) / (dt * dt),
-            }
+            let k = k.clamp(1, n - 2);
+            (x[k + 1] - 2.0 * x[k] + x[k - 1]) / (dt * dt)
         })
         .collect()
 }
