@@ -231,8 +231,9 @@ pub fn registry() -> &'static Registry {
 
 /// The process's arguments, the help listing the registry's controller kinds.
 pub fn parse() -> Cli {
-    let kinds = registry().kinds().join(", ");
-    let listing = format!("Controller kinds: {kinds} (a `[controller.NAME]` table or `compare` entry names one)");
+    let kinds: String =
+        registry().kinds().iter().filter_map(|k| registry().get(k)).map(|s| format!("\n  {:<16} {}", s.kind, s.summary)).collect();
+    let listing = format!("Controller kinds (a `[controller.NAME]` table or `compare` entry names one):{kinds}");
     let command = Cli::command()
         .after_help(listing.clone())
         .mut_subcommand("run", |c| c.after_help(listing.clone()))

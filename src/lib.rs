@@ -42,17 +42,29 @@ use delta_twin_core::Error;
 /// kinds, then exits with the command's code (0 ok, 2 bad input, 1 run-time failure,
 /// 130 interrupted).
 pub fn main_with(registry: Registry) -> ! {
+    if let Err(e) = registry.check_collisions().map_err(Error::Input) {
+        eprintln!("error: {e}");
+        std::process::exit(e.exit_code());
+    }
+    for kind in registry.replaced() {
+        eprintln!("note: controller kind `{kind}` is this program's own, in place of the built-in one");
+    }
     cli::set_registry(registry);
     let args = cli::parse();
     if let Err(e) = interrupt::install() {
         eprintln!("warning: Ctrl-C will not stop runs gracefully: {e}");
     }
-    if let Err(e) = cli::run(args) {
-        eprintln!("error: {e}");
-        std::process::exit(match e {
-            Error::Cancelled(_) => interrupt::exit_code(),
-            e => e.exit_code(),
-        });
+    match cli::run(args) {
+        Ok(()) => {}
+        // an interrupt is what the user asked for, not a fault: say what was kept
+        Err(Error::Cancelled(what)) => {
+            eprintln!("interrupted: {what}");
+            std::process::exit(interrupt::exit_code());
+        }
+        Err(e) => {
+            eprintln!("error: {e}");
+            std::process::exit(e.exit_code());
+        }
     }
     std::process::exit(0)
 }

@@ -68,5 +68,9 @@ fn the_dual_loop_without_its_encoders_names_the_key() {
     s.compare = vec!["dual_loop".into()];
     let model = delta_twin_core::sim::prepare(&mut s).unwrap();
     let err = delta_twin_core::sim::Runner::new(&model, &s).run_controller("dual_loop", Vec::new()).unwrap_err().to_string();
-    assert!(err.contains("sensors.encoders") && err.contains("[sensors] encoders = [Motor, Arm]"), "{err}");
+    assert!(err.contains("sensors.encoders") && err.contains("[sensors] encoders = [\"motor\", \"arm\"]"), "{err}");
+    // the suggestion is TOML a scenario takes as it stands
+    let suggestion = err.split("[sensors] ").last().unwrap();
+    let sensors: toml::Table = toml::from_str(suggestion).unwrap();
+    assert_eq!(sensors["encoders"].as_array().unwrap().len(), 2);
 }

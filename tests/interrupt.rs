@@ -25,13 +25,21 @@ fn decodes(path: &Path) -> usize {
 /// Starts a 60 s paper step with CSV, recording and JSON, sends `signal` once the
 /// CSV rows are being produced (about a second in), and returns (exit code, JSON, dir).
 fn interrupted_run(signal: &str) -> (i32, serde_json::Value, tempfile::TempDir) {
+    let (code, stdout, _, dir) = interrupted(signal, true);
+    let json = serde_json::from_str(&stdout).unwrap_or_else(|e| panic!("no JSON ({e}): {stdout}"));
+    (code, json, dir)
+}
+
+/// The same run, with `--json` or with the printed table: (exit code, stdout, stderr, dir).
+fn interrupted(signal: &str, json: bool) -> (i32, String, String, tempfile::TempDir) {
     let dir = tempfile::tempdir().unwrap();
     let text = std::fs::read_to_string(root().join("scenarios/paper_step.toml")).unwrap().replace("duration_s = 3.0", "duration_s = 60.0");
     let scenario = dir.path().join("long.toml");
     std::fs::write(&scenario, text).unwrap();
     let (csv, rrd) = (dir.path().join("long.csv"), dir.path().join("long.rrd"));
     let child = Command::new(env!("CARGO_BIN_EXE_delta-twin"))
-        .args(["run", scenario.to_str().unwrap(), "--json", "--csv", csv.to_str().unwrap(), "--rerun", rrd.to_str().unwrap()])
+        .args(["run", scenario.to_str().unwrap(), "--csv", csv.to_str().unwrap(), "--rerun", rrd.to_str().unwrap()])
+        .args(json.then_some("--json"))
         .current_dir(root())
         .stdout(Stdio::piped())
         .stderr(Stdio::piped())
@@ -46,10 +54,8 @@ fn interrupted_run(signal: &str) -> (i32, serde_json::Value, tempfile::TempDir) 
     let sent = Command::new("kill").args([signal, &child.id().to_string()]).status().unwrap();
     assert!(sent.success());
     let out = child.wait_with_output().unwrap();
-    let stdout = String::from_utf8_lossy(&out.stdout);
-    let json =
-        serde_json::from_str(&stdout).unwrap_or_else(|e| panic!("no JSON ({e}): {stdout}\n{}", String::from_utf8_lossy(&out.stderr)));
-    (out.status.code().unwrap_or(-1), json, dir)
+    let (stdout, stderr) = (String::from_utf8_lossy(&out.stdout).to_string(), String::from_utf8_lossy(&out.stderr).to_string());
+    (out.status.code().unwrap_or(-1), stdout, stderr, dir)
 }
 
 #[test]
@@ -79,6 +85,17 @@ fn sigint_finishes_the_recording_and_the_csv_and_exits_130() {
         assert_eq!(times.len(), expected, "{name}: {} rows for a stop at {t_stop} s", times.len());
         assert_eq!(times[0], 0.0);
     }
+}
+
+#[test]
+fn the_printed_table_says_where_an_interrupted_run_stopped() {
+    let (code, stdout, stderr, _dir) = interrupted("-INT", false);
+    assert_eq!(code, 130, "{stderr}");
+    let header = stdout.lines().find(|l| l.contains("per controller")).unwrap_or_else(|| panic!("no table header: {stdout}"));
+    assert!(header.contains("60 s asked per controller; pid stopped at t = "), "{header}");
+    assert!(header.contains("fuzzy_pid stopped at t = ") && !header.contains("simulated per controller"), "{header}");
+    // an interrupt is not reported as an error
+    assert!(stderr.contains("interrupted: ") && !stderr.contains("error:"), "{stderr}");
 }
 
 #[test]

@@ -247,6 +247,28 @@ fn bad_logs_are_refused_naming_the_column_and_the_row() {
     let err = String::from_utf8_lossy(&out.stderr);
     assert_eq!(out.status.code(), Some(2), "{err}");
     assert!(err.contains("column `t_s`") && err.contains("sample_rate_hz = 500 says 2.000000 ms"), "{err}");
+    // a log cut while it was written: its last line short of fields names the first
+    // column it lacks; a last number cut short, with no line end after it, is refused too
+    let body = text.trim_end();
+    let cut_row = d.join("cut_row.csv");
+    let last_line = body.lines().last().unwrap();
+    let keep = last_line.split(',').take(col("current_a_1")).collect::<Vec<_>>().join(",");
+    std::fs::write(&cut_row, format!("{}{keep}\n", &body[..body.len() - last_line.len()])).unwrap();
+    // cut inside its last field: the row has its fields, and no line end
+    let cut_number = d.join("cut_number.csv");
+    std::fs::write(&cut_number, body).unwrap();
+    for (file, says) in [
+        (&cut_row, vec!["column `current_a_1`", "is missing", "a line cut short"]),
+        (&cut_number, vec!["no line end", "cut while it was written"]),
+    ] {
+        let out = bin().arg("replay").arg(file).arg("--scenario").arg(&scenario).output().unwrap();
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{}: {err}", file.display());
+        assert!(!err.contains("<row>") && !err.contains("found record"), "the CSV library's words: {err}");
+        for s in says {
+            assert!(err.contains(s), "`{s}` not in {err}");
+        }
+    }
     // no header at all, and no sidecar
     let bare = d.join("bare.csv");
     std::fs::write(&bare, &text[text.find("t_s,").unwrap()..]).unwrap();

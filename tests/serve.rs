@@ -268,10 +268,30 @@ fn commands_in_the_wrong_state_or_with_bad_values_are_refused_with_reasons() {
     is("move_disabled", "BadInvalidState", "not allowed in GroupDisabled");
     is("home_disabled", "BadInvalidState", "MC_GroupHome is not allowed in GroupDisabled");
     is("unreachable", "BadOutOfRange", "leaves the workspace");
-    assert_eq!(out["nan"]["status"], "BadInvalidArgument");
-    assert_eq!(out["zero_limit"]["status"], "BadInvalidArgument");
+    // a bad value is refused as a bad state is: with its reason in LastRefusal
+    is("nan", "BadInvalidArgument", "MC_MoveLinearAbsolute: X is NaN");
+    is("zero_limit", "BadInvalidArgument", "Velocity must be finite and > 0");
     is("too_fast", "BadOutOfRange", "no-load");
-    assert_eq!(out["bad_buffer_mode"]["status"], "BadOutOfRange");
+    is("bad_buffer_mode", "BadOutOfRange", "BufferMode 7 is neither 0 (Aborting) nor 1 (Buffered)");
+    // OPC UA Part 4 5.11.2: a call short of its declared arguments is BadArgumentsMissing
+    is("no_buffer_mode", "BadArgumentsMissing", "missing BufferMode");
+    is("jet_no_buffer_mode", "BadArgumentsMissing", "SetJet: 1 of its 2 arguments given; missing BufferMode");
+    is("step_no_samples", "BadArgumentsMissing", "missing Samples");
+    is("stop_nan", "BadInvalidArgument", "MC_GroupStop: Deceleration is NaN");
+    is("step_huge", "BadOutOfRange", "Step: 4294967295 samples is more than the 600000 one call may grant");
+    // and in the server's log
+    let log = || std::fs::read_to_string(server.path("serve.log")).unwrap_or_default();
+    let started = Instant::now();
+    while !log().contains("refused MC_GroupStop: Deceleration is NaN") && started.elapsed() < Duration::from_secs(5) {
+        std::thread::sleep(Duration::from_millis(50));
+    }
+    for words in [
+        "refused MC_MoveLinearAbsolute: X is NaN",
+        "refused SetJet: 1 of its 2 arguments given",
+        "refused MC_GroupStop: Deceleration is NaN",
+    ] {
+        assert!(log().contains(words), "the log lacks {words:?}:\n{}", log());
+    }
     is("home_moving", "BadInvalidState", "not allowed in GroupMoving");
     is("disable_moving", "BadInvalidState", "stop the group first");
     is("move_stopping", "BadInvalidState", "not allowed in GroupStopping");
@@ -501,4 +521,45 @@ fn bad_serve_input_exits_2_naming_the_file_the_key_and_the_reason() {
             assert!(err.contains(w), "{args:?}: {err} lacks {w:?}");
         }
     }
+}
+
+fn timing(server: &Server, python: &Path, mode: &str) -> serde_json::Value {
+    let (cert, key) = server.trusted_certificate(python, "plc");
+    run_python(python, "timing.py", &[mode, &server.url(), &cert.to_string_lossy(), &key.to_string_lossy()])
+}
+
+/// A 10 ms subscription gets a sample every 10 ms of simulated time, stamped with it, in
+/// lockstep and on the wall clock (the library's own sampler stops at 100 ms).
+#[test]
+fn a_10_ms_subscription_delivers_a_sample_every_10_ms_of_simulated_time() {
+    let python = python();
+    for (lockstep, mode) in [(true, "subscribe_lockstep"), (false, "subscribe_clocked")] {
+        let server = Server::start_clocked(lockstep, &[]);
+        let out = timing(&server, &python, mode);
+        eprintln!("{mode}: {out:#}");
+        let per_s = out["per_simulated_second"].as_f64().unwrap();
+        assert!(per_s >= 90.0, "{mode}: {per_s} notifications per simulated second");
+        let gap = out["median_gap_s"].as_f64().unwrap();
+        assert!((gap - 0.010).abs() < 1e-4, "{mode}: source timestamps {gap} s apart");
+    }
+}
+
+/// Another client's long Step never holds an EmergencyStop back: the step runs on the
+/// machine's thread, sample by sample, with the commands taken between samples.
+#[test]
+fn an_emergency_stop_is_answered_within_50_ms_while_another_client_steps_a_minute() {
+    let python = python();
+    let server = Server::start(&[]);
+    let out = timing(&server, &python, "estop_in_step");
+    eprintln!("{out:#}");
+    assert_eq!(out["step_running_when_called"], true, "the step had finished before the calls: {out}");
+    for k in ["heartbeat_s", "read_s", "estop_s"] {
+        let t = out[k].as_f64().unwrap();
+        assert!(t < 0.050, "{k}: answered after {t} s");
+    }
+    assert_eq!(out["state_after_estop"], "GroupErrorStop");
+    assert!(
+        out["sample_read_mid_step"].as_u64().unwrap() < out["step_reached"].as_u64().unwrap(),
+        "a read mid-step sees the step under way"
+    );
 }

@@ -107,6 +107,66 @@ fn a_run_the_watchdog_stops_is_priced_not_fatal() {
     assert!(final_cost < 1.0e6 && final_cost > 0.0, "{final_cost}");
 }
 
+#[test]
+fn a_search_that_finds_nothing_better_hands_back_the_start() {
+    let dir = tempfile::tempdir().unwrap();
+    // bounds that hold only gains far too stiff for the step (every run trips a limit and
+    // pays the penalty): every candidate is worse than the file's own kp = 80
+    let file = quick_tune(dir.path(), "search_physics = { substeps = 2, pgs_iterations = 1 }");
+    let text = std::fs::read_to_string(&file).unwrap().replacen(
+        "kp = { bounds = [20.0, 1000.0], scale = \"log\" }",
+        "kp = { bounds = [3000.0, 6000.0], scale = \"log\" }",
+        1,
+    );
+    std::fs::write(&file, text).unwrap();
+    let v = tune(&file, "pid", &dir.path().join("pid"), &["--budget", "8"]);
+    let t = &v["tune"];
+    let history = std::fs::read_to_string(dir.path().join("pid/history.csv")).unwrap();
+    let costs: Vec<f64> = history.lines().skip(1).map(|l| l.rsplit(',').next().unwrap().parse().unwrap()).collect();
+    let start = t["start_cost"].as_f64().unwrap();
+    assert!(costs.iter().all(|c| *c > start), "every candidate worse than the start {start}: {costs:?}");
+    assert_eq!(t["best_is_start"], true);
+    assert_eq!(t["best_final_cost"].as_f64(), Some(start));
+    assert_eq!(t["best_values"], t["start_values"]);
+    assert_eq!(t["start_values"][0].as_f64(), Some(80.0), "the file's own kp, not its clamp to the bounds");
+    let best: toml::Table = toml::from_str(&std::fs::read_to_string(dir.path().join("pid/best.toml")).unwrap()).unwrap();
+    assert_eq!(best["controller"]["pid"]["kp"].as_float(), Some(80.0));
+}
+
+#[test]
+fn candidates_the_kind_refuses_are_counted_and_named() {
+    let dir = tempfile::tempdir().unwrap();
+    let file = quick_tune(dir.path(), "search_physics = { substeps = 2, pgs_iterations = 1 }");
+    // ADRC's check wants the observer faster than the loop: bounds that overlap, the
+    // loop's mostly above the observer's, make the search propose both orders
+    let text = std::fs::read_to_string(&file).unwrap()
+        + "\n[tuning.adrc]\ncontroller_bandwidth_hz = { bounds = [15.0, 40.0], scale = \"log\" }\n\
+           observer_bandwidth_hz = { bounds = [5.0, 20.0], scale = \"log\" }\n";
+    std::fs::write(&file, text).unwrap();
+    let out = dir.path().join("adrc");
+    let o =
+        delta_twin(&["tune", file.to_str().unwrap(), "--controller", "adrc", "--out", out.to_str().unwrap(), "--budget", "8", "--json"]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    let history = std::fs::read_to_string(out.join("history.csv")).unwrap();
+    // the refused ones are those whose loop bandwidth is not below the observer's
+    let refused = history
+        .lines()
+        .skip(1)
+        .filter(|l| {
+            let f: Vec<f64> = l.split(',').skip(2).map(|x| x.parse().unwrap()).collect();
+            f[0] >= f[1]
+        })
+        .count();
+    assert!(refused > 0, "the bounds were meant to provoke refusals:\n{history}");
+    assert_eq!(v["tune"]["refused_candidates"].as_u64(), Some(refused as u64));
+    let first = v["tune"]["first_refusal"].as_str().unwrap();
+    assert!(first.starts_with("controller.adrc.controller_bandwidth_hz:"), "{first}");
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    let evaluated = history.lines().count() - 1;
+    assert!(stderr.contains(&format!("warning: {refused} of {evaluated} candidates were refused")), "{stderr}");
+}
+
 /// (file under tests/fixtures/bad_tune, controller, text the message must contain)
 const BAD: &[(&str, &str, &[&str])] = &[
     ("bounds_reversed.toml", "pid", &["tuning.pid.kp", "lo < hi"]),

@@ -126,7 +126,11 @@ fn the_csv_is_byte_for_byte_the_same_on_the_ideal_drivetrain() {
         assert_eq!((bytes.len(), fnv1a(&bytes)), (len, hash), "{name}");
         // then the commands, and the controllers' own signals by name (the fuzzy PID's ΔK)
         let header = text.lines().next().unwrap();
-        assert!(header.starts_with("controller,") && header.contains(",voltage_cmd1_v,voltage_cmd2_v,voltage_cmd3_v,dkp1,"), "{header}");
+        assert!(
+            header.starts_with("controller,")
+                && header.contains(",voltage_cmd1_v,voltage_cmd2_v,voltage_cmd3_v,mean_torque1_nm,mean_torque2_nm,mean_torque3_nm,dkp1,"),
+            "{header}"
+        );
         assert!(header.ends_with(",dkd3"), "{header}");
     }
 }

@@ -41,6 +41,11 @@ pub struct IdentifyArgs {
     /// A held-out log to validate on: replayed on the nominal and the identified twin.
     #[arg(long, value_name = "LOG.csv")]
     pub validate: Option<PathBuf>,
+    /// The scenario the held-out log was recorded under (its payload, disturbances,
+    /// noise, trajectory); without it the experiment's own `--scenario` is used, and
+    /// the output says so.
+    #[arg(long, value_name = "FILE", requires = "validate")]
+    pub validate_scenario: Option<PathBuf>,
     /// After the least squares, refine the mechanism's and the gears' keys by output
     /// error on simulations of the logs (the analytic engine; docs/twin-your-machine.md
     /// says when it helps and when it does not).
@@ -125,11 +130,22 @@ pub fn run(args: IdentifyArgs) -> Result<()> {
     let model = prepare(&mut scenario)?;
     let logs = args.logs.iter().map(|l| MachineLog::load(l, args.map.as_deref())).collect::<Result<Vec<_>>>()?;
     for log in &logs {
-        // the experiment the scenario describes is what the log must cover
+        // the experiment the scenario describes is what the log must cover, and follow
         if matches!(scenario.trajectory, TrajectorySpec::Excitation(_)) {
             log.check_covers(scenario.duration_s, &format!("the experiment of {}", scenario_path.display()))?;
         }
+        log.check_experiment(&scenario.trajectory, &model.kinematics, &scenario_path)?;
     }
+    // the held-out run's own scenario, read before the work so that a bad one costs nothing
+    let held_out = match (&args.validate_scenario, &args.validate) {
+        (Some(p), Some(v)) => {
+            let mut s = Scenario::load_with(p, crate::cli::registry())?;
+            let held_model = prepare(&mut s)?;
+            MachineLog::load(v, args.map.as_deref())?.check_experiment(&s.trajectory, &held_model.kinematics, p)?;
+            Some((p.clone(), s))
+        }
+        _ => None,
+    };
     let started = std::time::Instant::now();
     let mut found = identify(&model, scenario.payload_kg, &logs)?;
     if args.refine {
@@ -147,7 +163,21 @@ pub fn run(args: IdentifyArgs) -> Result<()> {
     );
     write_bytes(&out, file.to_toml(&header).as_bytes())?;
     let validation = match &args.validate {
-        Some(v) => Some(validate(&scenario, &out, v, args.map.as_deref())?),
+        Some(v) => {
+            let (under, under_path) = match &held_out {
+                Some((p, s)) => (s, p.as_path()),
+                None => {
+                    eprintln!(
+                        "note: validating {} under the experiment's scenario {}; give the scenario it was recorded under \
+                         with --validate-scenario FILE",
+                        v.display(),
+                        scenario_path.display()
+                    );
+                    (&scenario, scenario_path.as_path())
+                }
+            };
+            Some(validate(under, under_path, &out, v, args.map.as_deref())?)
+        }
         None => None,
     };
     if args.json {
@@ -156,8 +186,9 @@ pub fn run(args: IdentifyArgs) -> Result<()> {
         print_identification(&found, identify_s);
         if let Some(v) = &validation {
             println!(
-                "validation on {}: free-run RMS (motor encoder, mean of the axes) nominal {:.5}°, identified {:.5}° ({:.1}× smaller)",
+                "validation on {} under {}: free-run RMS (motor encoder, mean of the axes) nominal {:.5}°, identified {:.5}° ({:.1}× smaller)",
                 v.log,
+                v.scenario,
                 v.nominal_rms_deg,
                 v.identified_rms_deg,
                 v.nominal_rms_deg / v.identified_rms_deg
@@ -171,13 +202,16 @@ pub fn run(args: IdentifyArgs) -> Result<()> {
 #[derive(Debug, serde::Serialize)]
 pub struct Validation {
     pub log: String,
+    /// The scenario the log was replayed under.
+    pub scenario: String,
     pub nominal_rms_deg: f64,
     pub identified_rms_deg: f64,
 }
 
-/// The held-out log replayed (closed loop, free run) on the scenario's nominal plant and
-/// on the identified machine: the mean over the axes of the motor encoder's RMS parting.
-pub fn validate(scenario: &Scenario, machine: &Path, log_path: &Path, map: Option<&Path>) -> Result<Validation> {
+/// The held-out log replayed (closed loop, free run, driven by its own references) under
+/// `scenario` (read from `scenario_path`) on its nominal plant and on the identified
+/// machine: the mean over the axes of the motor encoder's RMS parting.
+pub fn validate(scenario: &Scenario, scenario_path: &Path, machine: &Path, log_path: &Path, map: Option<&Path>) -> Result<Validation> {
     let log = MachineLog::load(log_path, map)?;
     let rms = |s: &Scenario| -> Result<f64> {
         let mut s = s.clone();
@@ -197,7 +231,12 @@ pub fn validate(scenario: &Scenario, machine: &Path, log_path: &Path, map: Optio
     let mut identified = nominal.clone();
     identified.machine = Some(std::fs::canonicalize(machine).unwrap_or_else(|_| machine.to_path_buf()));
     identified.apply_machine()?;
-    Ok(Validation { log: log_path.display().to_string(), nominal_rms_deg: rms(&nominal)?, identified_rms_deg: rms(&identified)? })
+    Ok(Validation {
+        log: log_path.display().to_string(),
+        scenario: scenario_path.display().to_string(),
+        nominal_rms_deg: rms(&nominal)?,
+        identified_rms_deg: rms(&identified)?,
+    })
 }
 
 fn print_identification(f: &Identification, seconds: f64) {
@@ -215,6 +254,10 @@ fn print_identification(f: &Identification, seconds: f64) {
     }
     for n in &f.not_identified {
         println!("not identified: {n}");
+    }
+    if !f.held.is_empty() {
+        let names: Vec<String> = f.held.iter().map(|h| h.name()).collect();
+        println!("held at nominal (the machine file's [held_nominal]): {}", names.join(", "));
     }
     if let Some(r) = &f.refinement {
         println!(

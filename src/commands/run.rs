@@ -269,7 +269,23 @@ fn fmt(v: Option<f64>) -> String {
 }
 
 pub fn print_table(r: &ScenarioReport) {
-    println!("scenario {} ({}), {} s simulated per controller", r.scenario, r.file, r.duration_s);
+    // a run stopped early (an interrupt, the watchdog) says where: its metrics cover that much
+    let stopped: Vec<String> = r
+        .results
+        .iter()
+        .filter(|c| c.aborted.is_some())
+        .map(|c| format!("{} stopped at t = {:.3} s", c.controller, c.simulated_s))
+        .collect();
+    match stopped.is_empty() {
+        true => println!("scenario {} ({}), {} s simulated per controller", r.scenario, r.file, r.duration_s),
+        false => println!(
+            "scenario {} ({}), {} s asked per controller; {}: each column covers the time it simulated",
+            r.scenario,
+            r.file,
+            r.duration_s,
+            stopped.join(", ")
+        ),
+    }
     let names: Vec<&str> = r.results.iter().map(|c| c.controller.as_str()).collect();
     print!("{:<40}", "metric (work frame)");
     names.iter().for_each(|n| print!("{n:>14}"));

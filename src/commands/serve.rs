@@ -319,18 +319,22 @@ fn print_summary(s: &Summary) {
     let f = &s.figures;
     if f.periods > 0 {
         if f.overruns > 0 {
-            println!(
-                "the twin fell behind {} times: it ran at {:.3}x, not {}",
-                f.overruns,
-                f.achieved_speed,
-                s.clock.trim_start_matches("paced at ")
-            );
+            println!("{}", behind_line(f.overruns, f.achieved_speed, s.clock.trim_start_matches("paced at ")));
         }
         println!(
             "loop: {} periods, {} overruns (worst {:.2} periods), jitter p50/p99/max {:.0}/{:.0}/{:.0} µs, compute p50/p99/max {:.0}/{:.0}/{:.0} µs, achieved speed {:.3}x",
             f.periods, f.overruns, f.worst_overrun_periods, f.jitter_p50_us, f.jitter_p99_us, f.jitter_max_us, f.compute_p50_us, f.compute_p99_us, f.compute_max_us, f.achieved_speed
         );
     }
+}
+
+/// What the summary says when periods overran: the count in words, and the speed to
+/// the digit it differs from the one asked for (a run at 0.9996x of 1x is not "1.000x").
+fn behind_line(overruns: u64, achieved: f64, asked: &str) -> String {
+    let times = if overruns == 1 { "once".to_string() } else { format!("{overruns} times") };
+    let target: f64 = asked.trim_end_matches('x').parse().unwrap_or(f64::NAN);
+    let digits = (3..=9).find(|d| format!("{achieved:.d$}", d = *d) != format!("{target:.d$}", d = *d)).unwrap_or(9);
+    format!("the twin fell behind {times}: it ran at {achieved:.digits$}x of the {asked} asked for")
 }
 
 /// The live view: a thread off the loop samples the published state at 50 Hz and feeds
@@ -363,4 +367,15 @@ fn live_view(
             crate::recording::finish(rec, &target)
         })
         .map_err(|e| Error::Runtime(format!("the live view's thread: {e}")))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::behind_line;
+
+    #[test]
+    fn the_overrun_line_counts_in_words_and_shows_the_digit_that_differs() {
+        assert_eq!(behind_line(1, 0.99996, "1x"), "the twin fell behind once: it ran at 0.99996x of the 1x asked for");
+        assert_eq!(behind_line(3, 0.875, "1x"), "the twin fell behind 3 times: it ran at 0.875x of the 1x asked for");
+    }
 }

@@ -68,7 +68,12 @@ pub fn run(args: TuneArgs) -> Result<()> {
         );
         b
     });
-    let mut best = f64::INFINITY;
+    // the file's own values, evaluated first: the search must beat them to replace them
+    let start_point = t.start(true);
+    let mut best = start_point.search_cost;
+    if let Some(b) = &bar {
+        b.set_message(format!("{best:.4} (the start)"));
+    }
     let cost = |u: &[f64]| t.cost(&t.space.values(u), true);
     let history = tune::optimize(&start, args.budget, args.seed, jobs, &t.cancel, &cost, |generation| {
         best = generation.iter().map(|e| e.cost).fold(best, f64::min);
@@ -87,7 +92,26 @@ pub fn run(args: TuneArgs) -> Result<()> {
     // after an interrupt the runs would stop at once: keep the search's ranking as it is
     let interrupted = t.cancel.is_cancelled();
     let finalists = tune::finalists(&t, &history, if interrupted { 1 } else { t.table.finalists }, !interrupted);
-    let best = &finalists[0];
+    let best = tune::best_of(&finalists, &start_point);
+    let (refused, first_refusal) = tune::refusals(&t, &history);
+    let first_refusal = first_refusal.map(|(k, r)| format!("{k}: {r}"));
+    if let Some(first) = &first_refusal {
+        eprintln!(
+            "warning: {refused} of {} candidates were refused by the kind's own check and charged the failure penalty \
+             without running (the first: {first}); narrow [tuning.{}] to the values the kind takes",
+            history.len(),
+            args.controller
+        );
+    }
+    if best.index.is_none() {
+        eprintln!(
+            "warning: no candidate of {} beat the file's own values (cost {:.6}): best.toml keeps them; \
+             a larger --budget or other [tuning.{}] bounds may find better",
+            history.len(),
+            start_point.final_cost,
+            args.controller
+        );
+    }
     let search_s = started.elapsed().as_secs_f64();
     let mut files = Vec::new();
     tune_files::write(&out, "history.csv", &outputs::history_csv(&t, &history), &mut files)?;
@@ -135,7 +159,11 @@ pub fn run(args: TuneArgs) -> Result<()> {
         best_values: t.space.declared(&best.values),
         best_search_cost: best.search_cost,
         best_final_cost: best.final_cost,
-        start_cost: history[0].cost.min(f64::MAX),
+        start_values: t.space.declared(&start_point.values),
+        start_cost: start_point.final_cost.min(f64::MAX),
+        best_is_start: best.index.is_none(),
+        refused_candidates: refused,
+        first_refusal,
         finalists: finalists.iter().map(|f| Finalist { values: t.space.declared(&f.values), ..f.clone() }).collect(),
         comparison: &rows,
         best_metrics,
@@ -150,6 +178,11 @@ pub fn run(args: TuneArgs) -> Result<()> {
             println!("  {p:<22} {v:.6}");
         }
         println!("  cost {:.6} at the scenarios' physics, {:.6} on the search physics", best.final_cost, best.search_cost);
+        println!(
+            "  the start (the file's own values): cost {:.6}{}",
+            start_point.final_cost,
+            if best.index.is_none() { ", kept" } else { "" }
+        );
         print!("{}", outputs::comparison_markdown(&rows, args.budget));
         println!("wrote {} ({}s)", out.display(), started.elapsed().as_secs());
     }

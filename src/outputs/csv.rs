@@ -23,7 +23,7 @@ voltage1_v,voltage2_v,voltage3_v,current1_a,current2_a,current3_a,torque1_nm,tor
 disturbance1_nm,disturbance2_nm,disturbance3_nm,kp1,ki1,kd1,kp2,ki2,kd2,kp3,ki3,kd3,max_closure_mm,\
 arm_theta1_deg,arm_theta2_deg,arm_theta3_deg,motor_theta1_deg,motor_theta2_deg,motor_theta3_deg,\
 gear_torque1_nm,gear_torque2_nm,gear_torque3_nm,disturbance_fx_n,disturbance_fy_n,disturbance_fz_n,\
-voltage_cmd1_v,voltage_cmd2_v,voltage_cmd3_v";
+voltage_cmd1_v,voltage_cmd2_v,voltage_cmd3_v,mean_torque1_nm,mean_torque2_nm,mean_torque3_nm";
 
 /// One row of the CSV.
 fn write_row(out: &mut impl Write, name: &str, f: &Frame) -> std::io::Result<()> {
@@ -56,6 +56,9 @@ fn write_row(out: &mut impl Write, name: &str, f: &Frame) -> std::io::Result<()>
     // the commands in full (shortest round-trip form), so a replay is exact
     let [v1, v2, v3] = f.voltage_command;
     write!(out, ",{v1},{v2},{v3}")?;
+    for v in f.mean_joint_torque {
+        write!(out, ",{v:.6}")?;
+    }
     for (_, v) in f.signals.beyond_gains() {
         write!(out, ",{v:.6}")?;
     }

@@ -1,23 +1,34 @@
 //! The real-time side: one thread owns the machine and steps it, paced by the monotonic
 //! clock or, in lockstep, by the steps a client grants. Commands come in and answers go
 //! out through bounded lock-free queues (rtrb); the state goes out through a triple
-//! buffer. The thread takes no lock; a cycle without a command allocates nothing.
+//! buffer, and every 10 ms of simulated time a snapshot goes out for the subscriptions.
+//! The thread takes no lock; a cycle without a command allocates nothing.
+//!
+//! A lockstep `Step` runs sample by sample with the command queue read between samples,
+//! so an EmergencyStop (or a heartbeat, or a read) from another client is taken within
+//! one control sample of the step that is running, never after it.
 
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
 
-use delta_twin_core::motion::{ErrorId, GroupCommand, Refusal, RefusalKind};
+use delta_twin_core::motion::{ErrorId, GroupCommand, Refusal};
 use delta_twin_core::sim::realtime::{LoopFigures, Pacer};
 use delta_twin_core::sim::{Machine, MachineState};
+
+/// The most control samples one `Step` may grant (ten minutes at the default 1 ms): a
+/// bigger one is refused, so no call holds a client for days.
+pub const MAX_STEP_SAMPLES: u64 = 600_000;
+
+/// The subscriptions' finest sampling, in simulated time: the loop sends a snapshot of
+/// the state this often (ten control samples at the default 1 ms).
+pub const SNAPSHOT_PERIOD_S: f64 = 0.010;
 
 /// What a server asks of the machine.
 #[derive(Debug, Clone, Copy)]
 pub enum Request {
     Command(GroupCommand),
     Heartbeat,
-    /// Lockstep: advance this many control samples, then answer.
-    Step(u64),
     /// Process data from a controller on the wire.
     Voltages {
         voltage_v: [f64; 3],
@@ -31,7 +42,6 @@ pub enum Request {
 pub enum Answer {
     Accepted(u32),
     Refused(Refusal),
-    Stepped(u64),
 }
 
 /// What the loop logs, with the simulated time: a trip (its ErrorID), a command taken
@@ -91,8 +101,11 @@ pub struct Envelope {
 
 /// The servers' end of the queues: any task may send; one asked request is in flight at
 /// a time (the lock is the servers', never the loop's), and told ones get no answer.
+/// Steps have a queue of their own, so a long one never holds a command back.
 pub struct MachineLink {
     requests: Mutex<(rtrb::Producer<Envelope>, rtrb::Consumer<Answer>)>,
+    steps: Mutex<(rtrb::Producer<u64>, rtrb::Consumer<u64>)>,
+    snapshots: Mutex<rtrb::Consumer<MachineState>>,
     state: Mutex<triple_buffer::Output<MachineState>>,
     events: Mutex<EventLog>,
     pub stop: Arc<AtomicBool>,
@@ -117,6 +130,38 @@ impl MachineLink {
         }
     }
 
+    /// Lockstep: advances `samples` control samples and answers with the sample reached
+    /// (at most `timeout`; more than [`MAX_STEP_SAMPLES`] is refused).
+    pub fn step(&self, samples: u64, timeout: Duration) -> Result<u64, String> {
+        if !self.lockstep {
+            return Err("Step is for lockstep mode; this machine runs on the wall clock".into());
+        }
+        if samples > MAX_STEP_SAMPLES {
+            return Err(format!("Step({samples}) is more than the {MAX_STEP_SAMPLES} samples one call may grant"));
+        }
+        let mut link = self.steps.lock().map_err(|_| "the machine's link is poisoned".to_string())?;
+        let (tx, rx) = &mut *link;
+        tx.push(samples).map_err(|_| "the machine's step queue is full".to_string())?;
+        let deadline = Instant::now() + timeout;
+        loop {
+            if let Ok(sample) = rx.pop() {
+                return Ok(sample);
+            }
+            if Instant::now() > deadline || self.stop.load(Ordering::Relaxed) {
+                return Err("the machine did not finish the step in time".into());
+            }
+            std::thread::sleep(Duration::from_micros(50));
+        }
+    }
+
+    /// Hands each snapshot sent since the last call to `each`, oldest first.
+    pub fn drain_snapshots(&self, mut each: impl FnMut(&MachineState)) {
+        let mut queue = self.snapshots.lock().unwrap_or_else(|e| e.into_inner());
+        while let Ok(s) = queue.pop() {
+            each(&s);
+        }
+    }
+
     /// Sends without waiting (process data, heartbeats).
     pub fn tell(&self, request: Request) {
         if let Ok(mut link) = self.requests.lock() {
@@ -132,15 +177,19 @@ impl MachineLink {
 
     fn drain(log: &mut EventLog) {
         while let Ok(e) = log.queue.pop() {
-            if e.is_trip() {
-                log.last_trip = Some(e);
-            }
-            if log.recent.len() == RECENT_EVENTS {
-                log.recent.pop_front();
-            }
-            log.recent.push_back(e);
-            log.total += 1;
+            Self::keep(log, e);
         }
+    }
+
+    fn keep(log: &mut EventLog, e: Event) {
+        if e.is_trip() {
+            log.last_trip = Some(e);
+        }
+        if log.recent.len() == RECENT_EVENTS {
+            log.recent.pop_front();
+        }
+        log.recent.push_back(e);
+        log.total += 1;
     }
 
     /// The events numbered `from` on (those still kept), and the next number.
@@ -150,6 +199,15 @@ impl MachineLink {
         let first = log.total - log.recent.len() as u64;
         let skip = from.saturating_sub(first) as usize;
         (log.recent.iter().skip(skip).copied().collect(), log.total)
+    }
+
+    /// Logs what the server did outside the loop (a call refused before it reached the
+    /// machine), at the latest state's time, among the loop's own events.
+    pub fn note(&self, text: &str) {
+        let t = self.state().t_s;
+        let mut log = self.events.lock().unwrap_or_else(|e| e.into_inner());
+        Self::drain(&mut log);
+        Self::keep(&mut log, Event::new(t, 0, &[text]));
     }
 
     /// Why the group is in GroupErrorStop ("" when it is not).
@@ -174,41 +232,47 @@ pub enum Clock {
 
 /// Runs `machine` on this thread until `stop`; returns the loop's figures.
 pub fn run_loop(machine: &mut Machine<'_>, clock: Clock, link_end: LoopEnd) -> Result<LoopFigures, String> {
-    let LoopEnd { mut requests, mut answers, mut state, mut events, stop } = link_end;
+    let LoopEnd { mut requests, mut answers, mut steps, mut stepped, state, snapshots, mut events, stop } = link_end;
     let dt = machine.control_dt();
-    let mut last_error = 0u16;
-    let mut publish = |m: &Machine<'_>, events: &mut rtrb::Producer<Event>, last_error: &mut u16| {
-        let s = m.state();
-        if s.group.error_id != *last_error {
-            *last_error = s.group.error_id;
-            if s.group.error_id != 0 {
-                let _ = events.push(Event::new(s.t_s, s.group.error_id, &[m.error_text()]));
-            }
-        }
-        state.write(s);
-    };
+    let mut out =
+        Publisher { state, snapshots, last_error: 0, last_snapshot: None, every: (SNAPSHOT_PERIOD_S / dt).round().max(1.0) as u64 };
     let step = |m: &mut Machine<'_>| m.step().map_err(|e| e.to_string());
-    publish(machine, &mut events, &mut last_error);
+    out.publish(machine, &mut events, true);
+    // the commands waiting: each handled, its state published and sent on
+    let mut take_requests = |m: &mut Machine<'_>, out: &mut Publisher, events: &mut rtrb::Producer<Event>| {
+        let mut any = false;
+        while let Ok(Envelope { request, answer: wanted }) = requests.pop() {
+            let answer = handle(m, request, events);
+            out.publish(m, events, true);
+            if wanted {
+                let _ = answers.push(answer);
+            }
+            any = true;
+        }
+        any
+    };
     match clock {
         Clock::Lockstep => {
+            let mut remaining = 0u64;
             while !stop.load(Ordering::Relaxed) {
-                let Ok(Envelope { request, answer: wanted }) = requests.pop() else {
-                    std::thread::sleep(Duration::from_micros(100));
-                    continue;
-                };
-                let answer = match request {
-                    Request::Step(n) => {
-                        for _ in 0..n {
-                            step(machine)?;
-                        }
-                        publish(machine, &mut events, &mut last_error);
-                        Answer::Stepped(machine.state().sample)
+                let mut busy = take_requests(machine, &mut out, &mut events);
+                if remaining > 0 {
+                    step(machine)?;
+                    remaining -= 1;
+                    out.publish(machine, &mut events, remaining == 0);
+                    if remaining == 0 {
+                        let _ = stepped.push(machine.state().sample);
                     }
-                    other => handle(machine, other, &mut events),
-                };
-                publish(machine, &mut events, &mut last_error);
-                if wanted {
-                    let _ = answers.push(answer);
+                    busy = true;
+                } else if let Ok(n) = steps.pop() {
+                    remaining = n;
+                    if n == 0 {
+                        let _ = stepped.push(machine.state().sample);
+                    }
+                    busy = true;
+                }
+                if !busy {
+                    std::thread::sleep(Duration::from_micros(100));
                 }
             }
             Ok(LoopFigures::default())
@@ -216,27 +280,49 @@ pub fn run_loop(machine: &mut Machine<'_>, clock: Clock, link_end: LoopEnd) -> R
         Clock::Paced { speed } => {
             let mut pacer = Pacer::new(dt, speed);
             while !stop.load(Ordering::Relaxed) {
-                while let Ok(Envelope { request, answer: wanted }) = requests.pop() {
-                    let answer = match request {
-                        Request::Step(_) => Answer::Refused(Refusal::new(
-                            RefusalKind::InvalidState,
-                            "Step is for lockstep mode; this machine runs on the wall clock",
-                        )),
-                        other => handle(machine, other, &mut events),
-                    };
-                    if wanted {
-                        let _ = answers.push(answer);
-                    }
+                take_requests(machine, &mut out, &mut events);
+                // a step asked of a paced machine is answered where it stands
+                while steps.pop().is_ok() {
+                    let _ = stepped.push(machine.state().sample);
                 }
                 step(machine)?;
                 if machine.state().sample.is_multiple_of(100) {
                     machine.set_figures(pacer.figures());
                 }
-                publish(machine, &mut events, &mut last_error);
+                out.publish(machine, &mut events, false);
                 pacer.wait();
             }
             Ok(pacer.figures())
         }
+    }
+}
+
+/// Where the loop's state goes: the triple buffer at every sample, a trip to the event
+/// log, and a snapshot for the subscriptions every `every` samples and whenever asked.
+struct Publisher {
+    state: triple_buffer::Input<MachineState>,
+    snapshots: rtrb::Producer<MachineState>,
+    last_error: u16,
+    last_snapshot: Option<(u64, MachineState)>,
+    every: u64,
+}
+
+impl Publisher {
+    fn publish(&mut self, m: &Machine<'_>, events: &mut rtrb::Producer<Event>, snapshot: bool) {
+        let s = m.state();
+        if s.group.error_id != self.last_error {
+            self.last_error = s.group.error_id;
+            if s.group.error_id != 0 {
+                let _ = events.push(Event::new(s.t_s, s.group.error_id, &[m.error_text()]));
+            }
+        }
+        let changed = self.last_snapshot.is_none_or(|(sample, last)| sample != s.sample || last.group != s.group);
+        if (snapshot || s.sample.is_multiple_of(self.every)) && changed {
+            // a full queue (nobody draining) drops the snapshot; the loop never waits
+            let _ = self.snapshots.push(s);
+            self.last_snapshot = Some((s.sample, s));
+        }
+        self.state.write(s);
     }
 }
 
@@ -267,7 +353,6 @@ fn handle(machine: &mut Machine<'_>, request: Request, events: &mut rtrb::Produc
             machine.trip(id, format!("{id:?}"));
             Answer::Accepted(0)
         }
-        Request::Step(_) => Answer::Refused(Refusal::new(RefusalKind::InvalidState, "not here")),
     }
 }
 
@@ -275,7 +360,10 @@ fn handle(machine: &mut Machine<'_>, request: Request, events: &mut rtrb::Produc
 pub struct LoopEnd {
     requests: rtrb::Consumer<Envelope>,
     answers: rtrb::Producer<Answer>,
+    steps: rtrb::Consumer<u64>,
+    stepped: rtrb::Producer<u64>,
     state: triple_buffer::Input<MachineState>,
+    snapshots: rtrb::Producer<MachineState>,
     events: rtrb::Producer<Event>,
     stop: Arc<AtomicBool>,
 }
@@ -285,11 +373,17 @@ pub fn link(initial: MachineState, lockstep: bool) -> (MachineLink, LoopEnd) {
     let (req_tx, req_rx) = rtrb::RingBuffer::new(256);
     let (ans_tx, ans_rx) = rtrb::RingBuffer::new(256);
     let (ev_tx, ev_rx) = rtrb::RingBuffer::new(1024);
+    let (step_tx, step_rx) = rtrb::RingBuffer::new(4);
+    let (stepped_tx, stepped_rx) = rtrb::RingBuffer::new(4);
+    // a minute of simulated time at the snapshot period, for a server that drains late
+    let (snap_tx, snap_rx) = rtrb::RingBuffer::new(6000);
     let (input, output) = triple_buffer::triple_buffer(&initial);
     let stop = Arc::new(AtomicBool::new(false));
     (
         MachineLink {
             requests: Mutex::new((req_tx, ans_rx)),
+            steps: Mutex::new((step_tx, stepped_rx)),
+            snapshots: Mutex::new(snap_rx),
             state: Mutex::new(output),
             events: Mutex::new(EventLog {
                 queue: ev_rx,
@@ -300,6 +394,15 @@ pub fn link(initial: MachineState, lockstep: bool) -> (MachineLink, LoopEnd) {
             stop: stop.clone(),
             lockstep,
         },
-        LoopEnd { requests: req_rx, answers: ans_tx, state: input, events: ev_tx, stop },
+        LoopEnd {
+            requests: req_rx,
+            answers: ans_tx,
+            steps: step_rx,
+            stepped: stepped_tx,
+            state: input,
+            snapshots: snap_tx,
+            events: ev_tx,
+            stop,
+        },
     )
 }

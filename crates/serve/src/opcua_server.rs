@@ -7,6 +7,12 @@
 //! MotionDevices, Axes with ParameterSet/ActualPosition and ActualSpeed, PowerTrains with
 //! Motor and Gear, SafetyStates with EmergencyStop) as plain objects and variables: the
 //! companion's type nodes are not loaded, so a client browses by name, not by type.
+//!
+//! The variables hold the machine's state as of its latest snapshot (one every 10 ms of
+//! simulated time, and one after every command): the server sets them, with the
+//! simulated time as their source timestamp, and the subscriptions are notified of each.
+//! The library's own sampler would poll at 100 ms at best, so no variable but the
+//! writable JetOpen has a read callback.
 
 use std::path::PathBuf;
 use std::str::FromStr;
@@ -23,14 +29,14 @@ use opcua::server::address_space::{MethodBuilder, ObjectBuilder, VariableBuilder
 use opcua::server::authenticator::{AuthManager, Password, UserToken};
 use opcua::server::diagnostics::NamespaceMetadata;
 use opcua::server::node_manager::memory::{simple_node_manager, SimpleNodeManager};
-use opcua::server::{ServerBuilder, ServerEndpoint, ServerHandle, ServerUserToken, ANONYMOUS_USER_TOKEN_ID};
+use opcua::server::{ServerBuilder, ServerEndpoint, ServerHandle, ServerUserToken, SubscriptionCache, ANONYMOUS_USER_TOKEN_ID};
 use opcua::types::{
-    DataTypeId, DataValue, Error as UaError, MessageSecurityMode, NodeId, ObjectId, QualifiedName, StatusCode, UAString, UserTokenPolicy,
-    UserTokenType, Variant,
+    DataTypeId, DataValue, DateTime, Error as UaError, MessageSecurityMode, NodeId, ObjectId, QualifiedName, StatusCode, UAString,
+    UserTokenPolicy, UserTokenType, Variant,
 };
 use opcua::types::{EUInformation, ExtensionObject, LocalizedText, VariableTypeId};
 
-use crate::machine_thread::{Answer, MachineLink, Request};
+use crate::machine_thread::{Answer, MachineLink, Request, MAX_STEP_SAMPLES};
 use crate::users::{Role, Users};
 
 pub const NAMESPACE: &str = "urn:delta-twin:machine";
@@ -148,6 +154,10 @@ pub fn build(link: Arc<MachineLink>, options: &OpcUaOptions) -> Result<(opcua::s
     builder = builder.subscription_poll_interval_ms(5);
     builder.limits_mut().subscriptions.min_sampling_interval_ms = 10.0;
     builder.limits_mut().subscriptions.min_publishing_interval_ms = 10.0;
+    // a second of 10 ms samples may wait in a monitored item's queue, and as many
+    // notification messages for a client that publishes late (the library keeps 10 and 20)
+    builder.limits_mut().subscriptions.max_monitored_item_queue_size = 100;
+    builder.limits_mut().subscriptions.max_queued_notifications = 100;
     builder = builder
         .add_endpoint(
             "basic256sha256",
@@ -166,15 +176,125 @@ pub fn build(link: Arc<MachineLink>, options: &OpcUaOptions) -> Result<(opcua::s
     let (server, handle) = builder.build().map_err(|e| format!("the OPC UA server: {e}"))?;
     let manager = handle.node_managers().get_of_type::<SimpleNodeManager>().ok_or("the OPC UA server has no node manager")?;
     let ns = handle.get_namespace_index(NAMESPACE).ok_or("the OPC UA namespace is missing")?;
-    InformationModel { ns, manager: &manager, link, last_refusal: Arc::new(Mutex::new(String::new())) }.add();
+    let published = Arc::new(Published {
+        manager: manager.clone(),
+        subscriptions: handle.subscriptions().clone(),
+        variables: Mutex::new(Vec::new()),
+        epoch_ticks: DateTime::now().ticks(),
+        link: link.clone(),
+        last_refusal_id: NodeId::new(ns, "AxesGroup.LastRefusal"),
+    });
+    InformationModel { ns, manager: &manager, link, published: published.clone() }.add();
+    published.drain();
+    // the snapshots go out as they come, well inside the 10 ms they stand for
+    tokio::spawn(async move {
+        let mut tick = tokio::time::interval(Duration::from_millis(2));
+        tick.set_missed_tick_behavior(tokio::time::MissedTickBehavior::Skip);
+        loop {
+            tick.tick().await;
+            published.drain();
+        }
+    });
     Ok((server, handle))
+}
+
+/// A variable's value from the machine's state.
+type Reader = Box<dyn Fn(&MachineState) -> Variant + Send + Sync>;
+
+/// The variables that follow the machine's state, and where their values go: the address
+/// space (for reads) and the subscriptions, one snapshot at a time, in order.
+struct Published {
+    manager: Arc<SimpleNodeManager>,
+    subscriptions: Arc<SubscriptionCache>,
+    variables: Mutex<Vec<(NodeId, Reader)>>,
+    /// The wall clock when the server started, in OPC UA ticks (100 ns): a value's source
+    /// timestamp is this plus its simulated time.
+    epoch_ticks: i64,
+    link: Arc<MachineLink>,
+    last_refusal_id: NodeId,
+}
+
+impl Published {
+    /// Every snapshot the loop sent since the last call, oldest first, into the variables.
+    /// Never called with the address space locked (a write callback holds it).
+    fn drain(&self) {
+        let variables = self.variables.lock().unwrap_or_else(|e| e.into_inner());
+        self.link.drain_snapshots(|s| {
+            let (source, server) = (self.source_time(s.t_s), DateTime::now());
+            let values = variables.iter().map(|(id, read)| (id, None, stamped(read(s), source, server)));
+            if let Err(code) = self.manager.set_values(&self.subscriptions, values) {
+                log::error!("publishing the machine's state: {code}");
+            }
+        });
+    }
+
+    fn source_time(&self, t_s: f64) -> DateTime {
+        DateTime::from(self.epoch_ticks + (t_s * 1e7).round() as i64)
+    }
+
+    /// Refuses a call the machine never saw (a bad argument): the reason goes to the
+    /// server's log and to AxesGroup.LastRefusal.
+    fn refuse(self: &Arc<Self>, code: StatusCode, reason: String, publish_now: bool) -> StatusCode {
+        self.link.note(&format!("refused {reason}"));
+        self.keep_refusal(reason, publish_now);
+        code
+    }
+
+    /// Keeps a refusal's reason where a client reads it (AxesGroup.LastRefusal).
+    /// `publish_now` is false where the address space is locked (a write callback): the
+    /// reason is then set from a task of its own.
+    fn keep_refusal(self: &Arc<Self>, reason: String, publish_now: bool) {
+        let this = self.clone();
+        let set = move || {
+            let t = this.link.state().t_s;
+            let value = stamped(Variant::from(reason), this.source_time(t), DateTime::now());
+            let _ = this.manager.set_value(&this.subscriptions, &this.last_refusal_id, None, value);
+        };
+        if publish_now {
+            set();
+        } else if let Ok(runtime) = tokio::runtime::Handle::try_current() {
+            runtime.spawn(async move { set() });
+        }
+    }
+
+    /// Asks the machine; a refusal is noted, and the state after the answer published.
+    fn ask(self: &Arc<Self>, command: GroupCommand, publish_now: bool) -> Result<u32, StatusCode> {
+        let answer = waiting(|| ask(&self.link, command));
+        if publish_now {
+            self.drain();
+        }
+        // the machine logged its own refusal
+        answer.map_err(|(code, reason)| {
+            self.keep_refusal(reason, publish_now);
+            code
+        })
+    }
+}
+
+fn stamped(value: Variant, source: DateTime, server: DateTime) -> DataValue {
+    DataValue {
+        value: Some(value),
+        status: Some(StatusCode::Good),
+        source_timestamp: Some(source),
+        server_timestamp: Some(server),
+        ..Default::default()
+    }
+}
+
+/// Runs a call that waits for the machine without holding up the runtime's other tasks
+/// (the other clients' calls, reads and connections): the worker hands them on first.
+fn waiting<T>(call: impl FnOnce() -> T) -> T {
+    match tokio::runtime::Handle::try_current() {
+        Ok(h) if h.runtime_flavor() == tokio::runtime::RuntimeFlavor::MultiThread => tokio::task::block_in_place(call),
+        _ => call(),
+    }
 }
 
 struct InformationModel<'m> {
     ns: u16,
     manager: &'m Arc<SimpleNodeManager>,
     link: Arc<MachineLink>,
-    last_refusal: Arc<Mutex<String>>,
+    published: Arc<Published>,
 }
 
 /// (UNECE common code, display name, description)
@@ -237,7 +357,7 @@ impl InformationModel<'_> {
             .insert(&mut *space);
     }
 
-    /// A variable read from the machine's state at every read and sampling.
+    /// A variable that follows the machine's state (set from each snapshot).
     fn variable(
         &self,
         parent: &NodeId,
@@ -257,8 +377,7 @@ impl InformationModel<'_> {
                 .component_of(parent.clone())
                 .insert(&mut *space);
         }
-        let link = self.link.clone();
-        self.manager.inner().add_read_callback(id, move |_, _, _| Ok(DataValue::new_now(read(&link.state()))));
+        self.published.variables.lock().unwrap_or_else(|e| e.into_inner()).push((id, Box::new(read)));
     }
 
     fn add(self) {
@@ -365,23 +484,31 @@ impl InformationModel<'_> {
                 .component_of(group.clone())
                 .insert(&mut *space);
         }
+        // a write is an Aborting SetJet, run while the address space is locked, so the
+        // value cannot be set from a snapshot before the writer reads it back: JetOpen is
+        // read from the live state instead (and sampled by the library, at 100 ms at best)
         let link = self.link.clone();
         self.manager.inner().add_read_callback(jet.clone(), move |_, _, _| Ok(DataValue::new_now(link.state().group.jet_open)));
-        let link = self.link.clone();
-        let refusal = self.last_refusal.clone();
+        let published = self.published.clone();
         self.manager.inner().add_write_callback(jet, move |value, _| match value.value {
-            Some(Variant::Boolean(open)) => ask_noting(&link, &refusal, GroupCommand::SetJet { open, buffer: BufferMode::Aborting })
+            Some(Variant::Boolean(open)) => published
+                .ask(GroupCommand::SetJet { open, buffer: BufferMode::Aborting }, false)
                 .map_or_else(|code| code, |_| StatusCode::Good),
-            _ => StatusCode::BadTypeMismatch,
+            _ => published.refuse(StatusCode::BadTypeMismatch, "JetOpen: write a Boolean".into(), false),
         });
         let link = self.link.clone();
         self.variable(&group, "AxesGroup.ErrorText", "ErrorText", DataTypeId::String, Variant::from(""), move |_| {
             Variant::from(link.error_text())
         });
-        let refusal = self.last_refusal.clone();
-        self.variable(&group, "AxesGroup.LastRefusal", "LastRefusal", DataTypeId::String, Variant::from(""), move |_| {
-            Variant::from(refusal.lock().unwrap_or_else(|e| e.into_inner()).clone())
-        });
+        {
+            let space = self.manager.address_space();
+            let mut space = space.write();
+            VariableBuilder::new(&self.published.last_refusal_id, QualifiedName::new(self.ns, "LastRefusal"), "LastRefusal")
+                .data_type(DataTypeId::String)
+                .value(Variant::from(""))
+                .component_of(group.clone())
+                .insert(&mut *space);
+        }
         self.methods(&group);
     }
 
@@ -416,9 +543,8 @@ impl InformationModel<'_> {
 
     fn methods(&self, group: &NodeId) {
         let simple = |command: GroupCommand| {
-            let link = self.link.clone();
-            let refusal = self.last_refusal.clone();
-            move |_: &[Variant]| ask_noting(&link, &refusal, command).map(|_| Vec::new())
+            let published = self.published.clone();
+            move |_: &[Variant]| published.ask(command, true).map(|_| Vec::new())
         };
         self.method(group, "MC_GroupEnable", &[], &[], simple(GroupCommand::Enable));
         self.method(group, "MC_GroupDisable", &[], &[], simple(GroupCommand::Disable));
@@ -426,8 +552,7 @@ impl InformationModel<'_> {
         self.method(group, "MC_GroupReset", &[], &[], simple(GroupCommand::Reset));
         self.method(group, "EmergencyStop", &[], &[], simple(GroupCommand::EmergencyStop));
         for (name, relative) in [("MC_MoveLinearAbsolute", false), ("MC_MoveLinearRelative", true)] {
-            let link = self.link.clone();
-            let refusal = self.last_refusal.clone();
+            let published = self.published.clone();
             let inputs = [
                 ("X", DataTypeId::Double),
                 ("Y", DataTypeId::Double),
@@ -438,35 +563,44 @@ impl InformationModel<'_> {
                 ("BufferMode", DataTypeId::UInt32),
             ];
             self.method(group, name, &inputs, &[("CommandId", DataTypeId::UInt32)], move |args| {
-                let v = doubles(args, 6)?;
-                let buffer = buffer_mode(args.get(6))?;
-                let limits = MoveLimits::from_mm(v[3], v[4], v[5]).map_err(|_| StatusCode::BadInvalidArgument)?;
-                let p = Vector3::new(v[0], v[1], v[2]) * 1e-3;
+                let parsed = Arguments::new(name, &inputs, args).and_then(|a| {
+                    let v = a.doubles(0..6)?;
+                    let buffer = a.buffer_mode(6)?;
+                    let limits = MoveLimits::from_mm(v[3], v[4], v[5]).map_err(|(key, reason)| {
+                        let argument = ["Velocity", "Acceleration", "Jerk"]
+                            [["velocity", "acceleration", "jerk"].iter().position(|k| key.starts_with(k)).unwrap_or(0)];
+                        a.invalid(format!("{argument} {reason}"))
+                    })?;
+                    Ok((Vector3::new(v[0], v[1], v[2]) * 1e-3, limits, buffer))
+                });
+                let (p, limits, buffer) = parsed.map_err(|(code, reason)| published.refuse(code, reason, true))?;
                 let command = if relative {
                     GroupCommand::MoveRelative { distance_m: p, limits, buffer }
                 } else {
                     GroupCommand::MoveAbsolute { position_m: p, limits, buffer }
                 };
-                ask_noting(&link, &refusal, command).map(|id| vec![Variant::UInt32(id)])
+                published.ask(command, true).map(|id| vec![Variant::UInt32(id)])
             });
         }
-        let link = self.link.clone();
-        let refusal = self.last_refusal.clone();
-        self.method(group, "MC_GroupStop", &[("Deceleration", DataTypeId::Double), ("Jerk", DataTypeId::Double)], &[], move |args| {
-            let v = doubles(args, 2)?;
-            if !(v[0] > 0.0) || !(v[1] > 0.0) || !v[0].is_finite() || !v[1].is_finite() {
-                return Err(StatusCode::BadInvalidArgument);
-            }
-            ask_noting(&link, &refusal, GroupCommand::Stop { deceleration_m_s2: v[0] * 1e-3, jerk_m_s3: v[1] * 1e-3 }).map(|_| Vec::new())
+        let published = self.published.clone();
+        let inputs = [("Deceleration", DataTypeId::Double), ("Jerk", DataTypeId::Double)];
+        self.method(group, "MC_GroupStop", &inputs, &[], move |args| {
+            let parsed = Arguments::new("MC_GroupStop", &inputs, args).and_then(|a| {
+                let v = a.doubles(0..2)?;
+                if v.iter().any(|x| *x <= 0.0) {
+                    return Err(a.invalid(format!("Deceleration and Jerk must be above 0, not {} and {}", v[0], v[1])));
+                }
+                Ok(v)
+            });
+            let v = parsed.map_err(|(code, reason)| published.refuse(code, reason, true))?;
+            published.ask(GroupCommand::Stop { deceleration_m_s2: v[0] * 1e-3, jerk_m_s3: v[1] * 1e-3 }, true).map(|_| Vec::new())
         });
-        let link = self.link.clone();
-        let refusal = self.last_refusal.clone();
-        self.method(group, "SetJet", &[("Open", DataTypeId::Boolean), ("BufferMode", DataTypeId::UInt32)], &[], move |args| {
-            let Some(Variant::Boolean(open)) = args.first() else {
-                return Err(StatusCode::BadTypeMismatch);
-            };
-            let buffer = buffer_mode(args.get(1))?;
-            ask_noting(&link, &refusal, GroupCommand::SetJet { open: *open, buffer }).map(|_| Vec::new())
+        let published = self.published.clone();
+        let inputs = [("Open", DataTypeId::Boolean), ("BufferMode", DataTypeId::UInt32)];
+        self.method(group, "SetJet", &inputs, &[], move |args| {
+            let parsed = Arguments::new("SetJet", &inputs, args).and_then(|a| Ok((a.boolean(0)?, a.buffer_mode(1)?)));
+            let (open, buffer) = parsed.map_err(|(code, reason)| published.refuse(code, reason, true))?;
+            published.ask(GroupCommand::SetJet { open, buffer }, true).map(|_| Vec::new())
         });
         let link = self.link.clone();
         self.method(
@@ -484,42 +618,100 @@ impl InformationModel<'_> {
             link.tell(Request::Heartbeat);
             Ok(Vec::new())
         });
-        let link = self.link.clone();
-        self.method(group, "Step", &[("Samples", DataTypeId::UInt32)], &[("Sample", DataTypeId::UInt64)], move |args| {
-            let Some(Variant::UInt32(n)) = args.first() else {
-                return Err(StatusCode::BadTypeMismatch);
-            };
-            if !link.lockstep {
-                return Err(StatusCode::BadInvalidState);
-            }
-            match link.ask(Request::Step(*n as u64), Duration::from_secs(600)) {
-                Ok(Answer::Stepped(k)) => Ok(vec![Variant::UInt64(k)]),
-                _ => Err(StatusCode::BadInternalError),
+        let published = self.published.clone();
+        let inputs = [("Samples", DataTypeId::UInt32)];
+        self.method(group, "Step", &inputs, &[("Sample", DataTypeId::UInt64)], move |args| {
+            let n = Arguments::new("Step", &inputs, args)
+                .and_then(|a| {
+                    let n = a.unsigned(0)?;
+                    if !published.link.lockstep {
+                        return Err((StatusCode::BadInvalidState, "Step: this machine runs on the wall clock, not in lockstep".into()));
+                    }
+                    if n as u64 > MAX_STEP_SAMPLES {
+                        return Err((
+                            StatusCode::BadOutOfRange,
+                            format!("Step: {n} samples is more than the {MAX_STEP_SAMPLES} one call may grant"),
+                        ));
+                    }
+                    Ok(n)
+                })
+                .map_err(|(code, reason)| published.refuse(code, reason, true))?;
+            // the step runs on the machine's thread; this worker hands its other tasks on
+            let reached = waiting(|| published.link.step(n as u64, Duration::from_secs(3600)));
+            published.drain();
+            match reached {
+                Ok(k) => Ok(vec![Variant::UInt64(k)]),
+                Err(e) => Err(published.refuse(StatusCode::BadTimeout, format!("Step: {e}"), true)),
             }
         });
     }
 }
 
-fn doubles(args: &[Variant], n: usize) -> Result<Vec<f64>, StatusCode> {
-    if args.len() < n {
-        return Err(StatusCode::BadArgumentsMissing);
-    }
-    args[..n]
-        .iter()
-        .map(|a| match a {
-            Variant::Double(x) if x.is_finite() => Ok(*x),
-            Variant::Double(_) => Err(StatusCode::BadInvalidArgument),
-            _ => Err(StatusCode::BadTypeMismatch),
-        })
-        .collect()
+/// A method's input arguments, checked against its declaration as OPC UA Part 4 (5.11.2)
+/// says: too few is BadArgumentsMissing, too many BadTooManyArguments, a wrong type
+/// BadTypeMismatch; each refusal names the argument.
+struct Arguments<'a> {
+    method: &'static str,
+    names: Vec<&'static str>,
+    args: &'a [Variant],
 }
 
-fn buffer_mode(arg: Option<&Variant>) -> Result<BufferMode, StatusCode> {
-    match arg {
-        None | Some(Variant::UInt32(0)) => Ok(BufferMode::Aborting),
-        Some(Variant::UInt32(1)) => Ok(BufferMode::Buffered),
-        Some(Variant::UInt32(_)) => Err(StatusCode::BadOutOfRange),
-        Some(_) => Err(StatusCode::BadTypeMismatch),
+/// A refusal's status code and reason.
+type Refused = (StatusCode, String);
+
+impl<'a> Arguments<'a> {
+    fn new(method: &'static str, declared: &[(&'static str, DataTypeId)], args: &'a [Variant]) -> Result<Arguments<'a>, Refused> {
+        let names: Vec<&'static str> = declared.iter().map(|d| d.0).collect();
+        if args.len() < names.len() {
+            return Err((
+                StatusCode::BadArgumentsMissing,
+                format!("{method}: {} of its {} arguments given; missing {}", args.len(), names.len(), names[args.len()..].join(", ")),
+            ));
+        }
+        if args.len() > names.len() {
+            return Err((StatusCode::BadTooManyArguments, format!("{method}: {} arguments given, it takes {}", args.len(), names.len())));
+        }
+        Ok(Arguments { method, names, args })
+    }
+
+    fn invalid(&self, reason: String) -> Refused {
+        (StatusCode::BadInvalidArgument, format!("{}: {reason}", self.method))
+    }
+
+    fn mismatch(&self, k: usize, wanted: &str) -> Refused {
+        (StatusCode::BadTypeMismatch, format!("{}: {} must be {wanted}, not {}", self.method, self.names[k], variant_kind(&self.args[k])))
+    }
+
+    fn doubles(&self, range: std::ops::Range<usize>) -> Result<Vec<f64>, Refused> {
+        range
+            .map(|k| match self.args[k] {
+                Variant::Double(x) if x.is_finite() => Ok(x),
+                Variant::Double(x) => Err(self.invalid(format!("{} is {x}", self.names[k]))),
+                _ => Err(self.mismatch(k, "a Double")),
+            })
+            .collect()
+    }
+
+    fn boolean(&self, k: usize) -> Result<bool, Refused> {
+        match self.args[k] {
+            Variant::Boolean(b) => Ok(b),
+            _ => Err(self.mismatch(k, "a Boolean")),
+        }
+    }
+
+    fn unsigned(&self, k: usize) -> Result<u32, Refused> {
+        match self.args[k] {
+            Variant::UInt32(n) => Ok(n),
+            _ => Err(self.mismatch(k, "a UInt32")),
+        }
+    }
+
+    fn buffer_mode(&self, k: usize) -> Result<BufferMode, Refused> {
+        match self.unsigned(k)? {
+            0 => Ok(BufferMode::Aborting),
+            1 => Ok(BufferMode::Buffered),
+            n => Err((StatusCode::BadOutOfRange, format!("{}: BufferMode {n} is neither 0 (Aborting) nor 1 (Buffered)", self.method))),
+        }
     }
 }
 
@@ -536,16 +728,14 @@ fn ask(link: &MachineLink, command: GroupCommand) -> Result<u32, (StatusCode, St
             let reason = if r.reason.starts_with(command.name()) { r.reason } else { format!("{}: {}", command.name(), r.reason) };
             Err((code, reason))
         }
-        Ok(Answer::Stepped(_)) => Err((StatusCode::BadInternalError, "unexpected answer".into())),
         Err(e) => Err((StatusCode::BadTimeout, e)),
     }
 }
 
-/// Asks, and keeps a refusal's reason where a client reads it (AxesGroup.LastRefusal).
-fn ask_noting(link: &MachineLink, last: &Mutex<String>, command: GroupCommand) -> Result<u32, StatusCode> {
-    ask(link, command).map_err(|(code, reason)| {
-        log::warn!("refused {reason}");
-        *last.lock().unwrap_or_else(|e| e.into_inner()) = reason;
-        code
-    })
+/// A variant's type, as a refusal names it.
+fn variant_kind(v: &Variant) -> String {
+    match v.scalar_type_id() {
+        Some(t) => format!("{t:?}"),
+        None => "an array or nothing".into(),
+    }
 }

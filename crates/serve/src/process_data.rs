@@ -146,7 +146,7 @@ pub fn serve(link: Arc<MachineLink>, socket: UdpSocket) -> std::io::Result<()> {
                 if lockstep {
                     let _ = link.ask(voltages, Duration::from_secs(5));
                     if !input.hold {
-                        let _ = link.ask(Request::Step(1), Duration::from_secs(5));
+                        let _ = link.step(1, Duration::from_secs(5));
                     }
                 } else {
                     // on the wall clock the loop takes them at its next period

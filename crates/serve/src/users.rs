@@ -42,6 +42,9 @@ struct UsersFile {
 #[derive(Debug, Clone, Default)]
 pub struct Users {
     users: BTreeMap<String, (Role, String)>,
+    /// A hash of nothing, verified for a name nobody has, so that an unknown name costs
+    /// what a wrong password costs and the answer's timing does not tell which names exist.
+    decoy: String,
 }
 
 impl Users {
@@ -64,14 +67,20 @@ impl Users {
                 return Err(format!("{}: key `users[{k}].name`: {:?} is listed twice", path.display(), u.name));
             }
         }
-        Ok(Users { users })
+        let decoy = hash_password("decoy: no user has this password")?;
+        Ok(Users { users, decoy })
     }
 
-    /// The user's role when the password is right.
+    /// The user's role when the password is right. An unknown name is verified against
+    /// the decoy hash, so it takes as long to refuse as a wrong password.
     pub fn check(&self, name: &str, password: &str) -> Option<Role> {
-        let (role, hash) = self.users.get(name)?;
+        let (role, hash) = match self.users.get(name) {
+            Some((role, hash)) => (Some(*role), hash),
+            None => (None, &self.decoy),
+        };
         let parsed = PasswordHash::new(hash).ok()?;
-        Argon2::default().verify_password(password.as_bytes(), &parsed).ok().map(|()| *role)
+        let verified = Argon2::default().verify_password(password.as_bytes(), &parsed).is_ok();
+        role.filter(|_| verified)
     }
 
     pub fn role(&self, name: &str) -> Option<Role> {
@@ -91,4 +100,38 @@ impl Users {
 pub fn hash_password(password: &str) -> Result<String, String> {
     let salt = SaltString::generate(&mut argon2::password_hash::rand_core::OsRng);
     Argon2::default().hash_password(password.as_bytes(), &salt).map(|h| h.to_string()).map_err(|e| e.to_string())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::time::Instant;
+
+    /// The median time of five checks.
+    fn median_s(users: &Users, name: &str, password: &str) -> f64 {
+        let mut t: Vec<f64> = (0..5)
+            .map(|_| {
+                let start = Instant::now();
+                assert_eq!(users.check(name, password), None);
+                start.elapsed().as_secs_f64()
+            })
+            .collect();
+        t.sort_by(f64::total_cmp);
+        t[2]
+    }
+
+    /// Refusing a name nobody has costs an Argon2 verification, as a wrong password does;
+    /// without the decoy it would cost nothing, and the timing would tell which names exist.
+    #[test]
+    fn an_unknown_name_takes_as_long_to_refuse_as_a_wrong_password() {
+        let path = std::env::temp_dir().join(format!("delta-twin-users-{}.toml", std::process::id()));
+        let hash = hash_password("plc-secret").unwrap();
+        std::fs::write(&path, format!("[[users]]\nname = \"plc\"\nrole = \"operator\"\npassword_argon2 = \"{hash}\"\n")).unwrap();
+        let users = Users::load(&path).unwrap();
+        std::fs::remove_file(&path).unwrap();
+        assert_eq!(users.check("plc", "plc-secret"), Some(Role::Operator));
+        let (wrong, unknown) = (median_s(&users, "plc", "guess"), median_s(&users, "mallory", "guess"));
+        // both are one Argon2id verification (about 20 ms here); a lookup alone takes µs
+        assert!(unknown > 0.5 * wrong && unknown < 2.0 * wrong, "unknown name {unknown} s, wrong password {wrong} s");
+    }
 }

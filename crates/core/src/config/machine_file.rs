@@ -11,6 +11,8 @@
 //! [standard_errors]              # the same keys: one standard error each
 //! upper_arm_mass_scale = [0.004, 0.004, 0.005]
 //! unknown_payload_kg = 0.006
+//! [held_nominal]                 # what the logs could not pin, at its nominal value
+//! "gear_stiffness_scale[2]" = "the torque of gear 2 stayed on one side of its play …"
 //! ```
 
 use std::path::Path;
@@ -28,6 +30,10 @@ pub struct MachineFile {
     pub plant: toml::Table,
     #[serde(default)]
     pub standard_errors: toml::Table,
+    /// The keys the logs could not pin, held at their nominal value (`key` or `key[arm]`,
+    /// with the reason): the machine runs them as drawn.
+    #[serde(default, skip_serializing_if = "toml::Table::is_empty")]
+    pub held_nominal: toml::Table,
 }
 
 impl MachineFile {

@@ -21,7 +21,7 @@
 use serde::Deserialize;
 
 use super::controller::{BuildContext, ControlInput, ControlOutput, Controller, RestState};
-use super::registry::{check_positive, ControllerConfig, Tunable};
+use super::controller_config::{check_positive, ControllerConfig, Tunable};
 
 /// Every key has its declared default (`TUNABLES`), so `compare = ["adrc"]` runs
 /// without a table.

@@ -21,7 +21,7 @@
 use serde::Deserialize;
 
 use super::controller::{BuildContext, ControlInput, ControlOutput, Controller};
-use super::registry::{check_positive, ControllerConfig, Tunable};
+use super::controller_config::{check_positive, ControllerConfig, Tunable};
 use super::VoltageFeedforward;
 use crate::kinematics::dynamics::DeltaDynamics;
 use crate::robot::JointFriction;

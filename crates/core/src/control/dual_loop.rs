@@ -29,7 +29,7 @@
 use serde::Deserialize;
 
 use super::controller::{BuildContext, ControlInput, ControlOutput, Controller, RestState};
-use super::registry::{check_positive, ControllerConfig, Tunable};
+use super::controller_config::{check_positive, ControllerConfig, Tunable};
 use super::VoltageFeedforward;
 use crate::kinematics::dynamics::DeltaDynamics;
 use crate::plant::EncoderLocation;

@@ -9,10 +9,10 @@
 use serde::Deserialize;
 
 use super::controller::{BuildContext, Controller};
+use super::controller_config::{check_positive, ControllerConfig, ControllerTables, Tunable};
 use super::decentralized::{ChannelLaw, Decentralized, SCHEDULED_SIGNALS};
 use super::fuzzy::FuzzyConfig;
 use super::pid_controller::{default_anti_windup, default_filter, PidControllerConfig, K0_TUNABLES};
-use super::registry::{check_positive, ControllerConfig, ControllerTables, Tunable};
 use super::{AntiWindup, FuzzyPid, FuzzyPidConfig, PidGains, PidTerms};
 
 #[derive(Debug, Clone, PartialEq, Deserialize)]

@@ -4,8 +4,8 @@
 use serde::Deserialize;
 
 use super::controller::{BuildContext, Controller};
+use super::controller_config::{check_positive, ControllerConfig, Tunable};
 use super::decentralized::{ChannelLaw, Decentralized, GAIN_SIGNALS};
-use super::registry::{check_positive, ControllerConfig, Tunable};
 use super::{AntiWindup, Pid, PidConfig, PidGains, PidTerms};
 
 /// `[controller.pid]`: K0 and the law's filter and anti-windup.

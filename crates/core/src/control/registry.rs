@@ -4,73 +4,11 @@
 //! deserializes into it, checks itself and builds the controller. `Registry::builtin()`
 //! has the twin's own; `with` adds yours (see `examples/custom_controller.rs`).
 
-use std::collections::BTreeMap;
 use std::sync::Arc;
 
-use serde::de::DeserializeOwned;
-
 use super::controller::{BuildContext, Controller};
+use super::controller_config::{ControllerConfig, ControllerTables, KeyError, Tunable};
 use crate::plant::EncoderLocation;
-
-/// The `[controller]` table: one table per name.
-pub type ControllerTables = BTreeMap<String, toml::Table>;
-
-/// A parameter `tune` may search: its name in `[tuning.<name>]`, where it lives in the
-/// controller's table (`key` or `key[i]`), its unit, the value a table without it
-/// means, and suggested bounds.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Tunable {
-    pub name: &'static str,
-    pub key: &'static str,
-    pub unit: &'static str,
-    pub default: f64,
-    pub bounds: [f64; 2],
-    pub log: bool,
-}
-
-/// A controller kind's configuration: what its table deserializes into.
-pub trait ControllerConfig: DeserializeOwned + 'static {
-    /// The kind's name, as `compare` or `kind = "…"` give it.
-    const KIND: &'static str;
-    /// One line on what it is.
-    const SUMMARY: &'static str;
-    /// What `tune` may search.
-    const TUNABLES: &'static [Tunable] = &[];
-    /// The encoders it reads besides the position loop's (`[sensors] encoders` must fit
-    /// them): a dual-loop servo's motor and arm encoders.
-    const ENCODERS: &'static [EncoderLocation] = &[];
-
-    /// Range checks serde cannot express: (key within the table, reason).
-    fn check(&self) -> Result<(), (String, String)> {
-        Ok(())
-    }
-
-    fn build(self, ctx: &BuildContext<'_>) -> Result<Box<dyn Controller>, (String, String)>;
-
-    /// The table controller `name` reads (a kind may fold in older tables).
-    fn table(name: &str, tables: &ControllerTables) -> toml::Table {
-        tables.get(name).cloned().unwrap_or_default()
-    }
-
-    /// The table a key of controller `name` was written in (for error messages).
-    fn origin(name: &str, _key: &str, _tables: &ControllerTables) -> String {
-        name.to_string()
-    }
-}
-
-/// A bad key of a controller's table: (key within the table, reason).
-pub type KeyError = (String, String);
-
-/// Every (key, value) a finite number above 0, or at least 0 when `zero_allowed`.
-pub fn check_positive(pairs: &[(&str, f64)], zero_allowed: bool) -> Result<(), KeyError> {
-    for (k, v) in pairs {
-        let ok = v.is_finite() && if zero_allowed { *v >= 0.0 } else { *v > 0.0 };
-        if !ok {
-            return Err((k.to_string(), format!("{v} must be a finite number {} 0", if zero_allowed { ">=" } else { ">" })));
-        }
-    }
-    Ok(())
-}
 
 /// Builds a kind's controller from its table.
 type BuildFn = fn(&toml::Table, &BuildContext<'_>) -> Result<Box<dyn Controller>, KeyError>;
@@ -131,11 +69,19 @@ impl ControllerSpec {
 /// The tail of an unknown-kind message: where kinds come from.
 const HOW_TO_ADD: &str = "; these are the kinds of this registry: a kind of your own joins it by \
 `Registry::builtin().with(ControllerSpec::of::<YourConfig>())`, and `delta_twin_cli::main_with(registry)` \
-gives it to every command (docs/controllers.md, \"Your own controller\")";
+gives it to every command (docs/controllers.md, \"Writing one\")";
 
-/// The kinds a scenario may use.
+/// The kinds a scenario may use. A kind added under a name the registry already has is
+/// a collision, refused wherever the name is resolved (and by `delta_twin_cli::main_with`
+/// at start): replacing a kind is said with `replacing`, never done by accident.
 #[derive(Clone)]
-pub struct Registry(Arc<Vec<ControllerSpec>>);
+pub struct Registry {
+    specs: Arc<Vec<ControllerSpec>>,
+    /// Kinds added twice with `with`: (kind, the added kind's summary).
+    collisions: Arc<Vec<(&'static str, &'static str)>>,
+    /// Kinds `replacing` put in place of a kind of the same name.
+    replaced: Arc<Vec<&'static str>>,
+}
 
 impl Default for Registry {
     fn default() -> Self {
@@ -151,35 +97,80 @@ impl std::fmt::Debug for Registry {
 
 impl PartialEq for Registry {
     fn eq(&self, other: &Self) -> bool {
-        self.kinds() == other.kinds()
+        self.kinds() == other.kinds() && self.collisions == other.collisions && self.replaced == other.replaced
     }
 }
 
 impl Registry {
     /// The twin's own controllers: one line each.
     pub fn builtin() -> Self {
-        Registry(Arc::new(vec![
-            ControllerSpec::of::<super::pid_controller::PidControllerConfig>(),
-            ControllerSpec::of::<super::fuzzy_pid_controller::FuzzyPidControllerConfig>(),
-            ControllerSpec::of::<super::computed_torque::ComputedTorqueConfig>(),
-            ControllerSpec::of::<super::adrc::AdrcConfig>(),
-            ControllerSpec::of::<super::dual_loop::DualLoopConfig>(),
-        ]))
+        Registry {
+            specs: Arc::new(vec![
+                ControllerSpec::of::<super::pid_controller::PidControllerConfig>(),
+                ControllerSpec::of::<super::fuzzy_pid_controller::FuzzyPidControllerConfig>(),
+                ControllerSpec::of::<super::computed_torque::ComputedTorqueConfig>(),
+                ControllerSpec::of::<super::adrc::AdrcConfig>(),
+                ControllerSpec::of::<super::dual_loop::DualLoopConfig>(),
+            ]),
+            collisions: Arc::default(),
+            replaced: Arc::default(),
+        }
     }
 
-    /// This registry and `spec` (which replaces a kind of the same name).
+    /// This registry and `spec`. A kind of the same name is not replaced: the name is
+    /// then a collision (`collisions`), which every use of the name refuses.
     pub fn with(self, spec: ControllerSpec) -> Self {
-        let mut specs: Vec<ControllerSpec> = self.0.iter().filter(|s| s.kind != spec.kind).copied().collect();
+        if self.get(spec.kind).is_none() {
+            let mut specs = self.specs.to_vec();
+            specs.push(spec);
+            return Registry { specs: Arc::new(specs), ..self };
+        }
+        let mut collisions = self.collisions.to_vec();
+        collisions.push((spec.kind, spec.summary));
+        Registry { collisions: Arc::new(collisions), ..self }
+    }
+
+    /// This registry with `spec` in place of the kind of the same name (or added, where
+    /// there is none): the explicit way to replace a built-in kind. `replaced` lists it.
+    pub fn replacing(self, spec: ControllerSpec) -> Self {
+        let mut replaced = self.replaced.to_vec();
+        if self.get(spec.kind).is_some() {
+            replaced.push(spec.kind);
+        }
+        let mut specs: Vec<ControllerSpec> = self.specs.iter().filter(|s| s.kind != spec.kind).copied().collect();
         specs.push(spec);
-        Registry(Arc::new(specs))
+        Registry { specs: Arc::new(specs), replaced: Arc::new(replaced), ..self }
+    }
+
+    /// The kinds replaced on purpose (`replacing`).
+    pub fn replaced(&self) -> &[&'static str] {
+        &self.replaced
+    }
+
+    /// Refuses a registry in which a kind was added under a name it already had.
+    pub fn check_collisions(&self) -> Result<(), String> {
+        match self.collisions.first() {
+            None => Ok(()),
+            Some((kind, _)) => Err(self.collision_message(kind)),
+        }
+    }
+
+    fn collision_message(&self, kind: &str) -> String {
+        let added = self.collisions.iter().find(|(k, _)| *k == kind).map_or("", |(_, s)| s);
+        let had = self.get(kind).map_or("", |s| s.summary);
+        format!(
+            "two controller kinds are named `{kind}`: the registry's own ({had}) and one added by `Registry::with` ({added}); \
+             give yours a name of its own (`ControllerConfig::KIND`), or replace the kind on purpose with \
+             `Registry::replacing(ControllerSpec::of::<YourConfig>())`"
+        )
     }
 
     pub fn kinds(&self) -> Vec<&'static str> {
-        self.0.iter().map(|s| s.kind).collect()
+        self.specs.iter().map(|s| s.kind).collect()
     }
 
     pub fn get(&self, kind: &str) -> Option<&ControllerSpec> {
-        self.0.iter().find(|s| s.kind == kind)
+        self.specs.iter().find(|s| s.kind == kind)
     }
 
     /// The kind and the table of controller `name`; (key, reason) when it has none.
@@ -190,6 +181,11 @@ impl Registry {
             Some(_) => return Err((format!("controller.{name}.kind"), "must be a string naming a controller kind".into())),
             None => name,
         };
+        if self.collisions.iter().any(|(k, _)| *k == kind) {
+            let key =
+                if tables.get(name).is_some_and(|t| t.contains_key("kind")) { format!("controller.{name}.kind") } else { "compare".into() };
+            return Err((key, self.collision_message(kind)));
+        }
         let Some(spec) = self.get(kind) else {
             return Err(match tables.get(name).is_some_and(|t| t.contains_key("kind")) {
                 true => (format!("controller.{name}.kind"), format!("unknown controller kind `{kind}` (known: {known}){HOW_TO_ADD}")),
@@ -211,7 +207,7 @@ impl Registry {
     /// The kinds that can run on a machine fitting the encoders `fitted` (a dual-loop
     /// servo needs both).
     pub fn kinds_for(&self, fitted: &[EncoderLocation]) -> Vec<&'static str> {
-        self.0.iter().filter(|s| s.encoders.iter().all(|e| fitted.contains(e))).map(|s| s.kind).collect()
+        self.specs.iter().filter(|s| s.encoders.iter().all(|e| fitted.contains(e))).map(|s| s.kind).collect()
     }
 
     /// Builds controller `name` for a run.
@@ -221,16 +217,27 @@ impl Registry {
             return Err((
                 "sensors.encoders".into(),
                 format!(
-                    "controller `{name}` ({}) reads the {missing:?} encoder, which the machine does not fit ({:?}): \
-                     fit it with [sensors] encoders = {:?}",
+                    "controller `{name}` ({}) reads the {} encoder, which the machine does not fit ({}): \
+                     fit it with [sensors] encoders = {}",
                     spec.kind,
-                    ctx.encoders.fitted,
-                    crate::plant::encoder_union(&ctx.encoders.fitted, spec.encoders)
+                    toml_name(missing),
+                    toml_list(&ctx.encoders.fitted),
+                    toml_list(&crate::plant::encoder_union(&ctx.encoders.fitted, spec.encoders))
                 ),
             ));
         }
         (spec.build)(&table, ctx).map_err(|(k, r)| (spec.key_of(name, &k, tables), r))
     }
+}
+
+/// An encoder's name as a scenario writes it (`"motor"`).
+fn toml_name(e: &EncoderLocation) -> String {
+    toml::Value::try_from(e).map_or_else(|_| format!("{e:?}"), |v| v.as_str().unwrap_or_default().to_string())
+}
+
+/// Encoders as a TOML array (`["motor", "arm"]`), ready to paste into `[sensors]`.
+fn toml_list(e: &[EncoderLocation]) -> String {
+    format!("[{}]", e.iter().map(|e| format!("\"{}\"", toml_name(e))).collect::<Vec<_>>().join(", "))
 }
 
 impl ControllerSpec {
@@ -303,6 +310,40 @@ mod tests {
         assert!(r.check("slow", &t).is_ok());
         let bad = tables("[slow]\nkind = \"adrc\"\nobserver_bandwidth_hz = 1.0\n");
         assert_eq!(r.check("slow", &bad).unwrap_err().0, "controller.slow.controller_bandwidth_hz");
+    }
+
+    /// A kind of someone's own that borrows a built-in kind's name.
+    #[derive(serde::Deserialize)]
+    struct Impostor {}
+
+    impl ControllerConfig for Impostor {
+        const KIND: &'static str = "dual_loop";
+        const SUMMARY: &'static str = "someone's own law under a built-in name";
+        fn build(self, _: &BuildContext<'_>) -> Result<Box<dyn Controller>, KeyError> {
+            Err((String::new(), "never built".into()))
+        }
+    }
+
+    #[test]
+    fn a_kind_named_like_a_built_in_is_refused_unless_it_replaces_it_on_purpose() {
+        let clash = Registry::builtin().with(ControllerSpec::of::<Impostor>());
+        let message = clash.check_collisions().unwrap_err();
+        assert!(message.contains("`dual_loop`") && message.contains("Registry::replacing"), "{message}");
+        // the built-in kind is not silently replaced: naming it is refused with the reason
+        let (key, reason) = clash.check("dual_loop", &ControllerTables::new()).unwrap_err();
+        assert_eq!((key.as_str(), reason), ("compare", message.clone()));
+        let named = tables("[mine]\nkind = \"dual_loop\"\n");
+        assert_eq!(clash.check("mine", &named).unwrap_err().0, "controller.mine.kind");
+        // other kinds still resolve, and `--help` lists one `dual_loop`
+        let pid = tables("[pid]\nkp = 80.0\nki = 0.0\nkd = 1.5\n");
+        clash.check("pid", &pid).unwrap();
+        assert_eq!(clash.kinds().iter().filter(|k| **k == "dual_loop").count(), 1);
+
+        let replaced = Registry::builtin().replacing(ControllerSpec::of::<Impostor>());
+        assert!(replaced.check_collisions().is_ok());
+        assert_eq!(replaced.replaced(), ["dual_loop"]);
+        assert_eq!(replaced.get("dual_loop").unwrap().summary, Impostor::SUMMARY);
+        assert!(Registry::builtin().check_collisions().is_ok() && Registry::builtin().replaced().is_empty());
     }
 
     #[test]

@@ -21,11 +21,13 @@
 //! whole format.
 
 pub mod columns;
+mod experiment;
 mod header;
 mod reader;
 mod writer;
 
 pub use columns::{ColumnSource, ARM_COUNTS_RANGE_NOTE};
+pub use experiment::{JOINT_TOLERANCE_RAD, WORK_TOLERANCE_M};
 pub use header::LogHeader;
 pub use reader::{JointReferenceLog, MachineLog};
 pub use writer::{LogRow, LogWriter};

@@ -67,6 +67,23 @@ fn leading_header(path: &Path, input: impl std::io::Read) -> Result<String> {
     Ok(out)
 }
 
+/// A reader that remembers the last byte it passed on: whether the input ended with a
+/// line end.
+struct LastByte<R> {
+    inner: R,
+    last: Option<u8>,
+}
+
+impl<R: std::io::Read> std::io::Read for LastByte<R> {
+    fn read(&mut self, buf: &mut [u8]) -> std::io::Result<usize> {
+        let n = self.inner.read(buf)?;
+        if n > 0 {
+            self.last = Some(buf[n - 1]);
+        }
+        Ok(n)
+    }
+}
+
 /// One canonical column found in the file: its index, the file's own name, the transform.
 struct Found {
     index: usize,
@@ -107,6 +124,7 @@ impl MachineLog {
     }
 
     fn parse(path: &Path, input: impl std::io::Read, header: LogHeader, model_path: PathBuf, model: &DeltaModel) -> Result<Self> {
+        let input = LastByte { inner: input, last: None };
         let mut csv = csv::ReaderBuilder::new().comment(Some(b'#')).trim(csv::Trim::All).from_reader(input);
         let names: Vec<String> =
             csv.headers().map_err(|e| err(path, None, "<header row>", e.to_string()))?.iter().map(String::from).collect();
@@ -167,7 +185,23 @@ impl MachineLog {
             let row = r + 1;
             let record = record.map_err(|e| {
                 let line = e.position().map_or(0, |p| p.line());
-                err(path, Some((row, line)), "<row>", e.to_string())
+                match e.kind() {
+                    // a row short of fields names the first column it lacks
+                    csv::ErrorKind::UnequalLengths { expected_len, len, .. } if (*len as usize) < names.len() => err(
+                        path,
+                        Some((row, line)),
+                        &names[*len as usize],
+                        format!("is missing: the row has {len} of the header row's {expected_len} fields (a line cut short?)"),
+                    ),
+                    csv::ErrorKind::UnequalLengths { expected_len, len, .. } => err(
+                        path,
+                        Some((row, line)),
+                        names.last().map_or("<row>", |n| n.as_str()),
+                        format!("is followed by more fields: the row has {len}, the header row {expected_len}"),
+                    ),
+                    csv::ErrorKind::Utf8 { .. } => err(path, Some((row, line)), "<row>", "is not UTF-8 text"),
+                    _ => err(path, Some((row, line)), "<row>", "cannot be read as a CSV row"),
+                }
             })?;
             let line = record.position().map_or(0, |p| p.line());
             for (k, (_, f)) in found.iter().enumerate() {
@@ -182,6 +216,18 @@ impl MachineLog {
                 values[k].push(v * f.scale + f.offset);
             }
             lines.push(line);
+        }
+        // a file cut while it was written ends inside its last row, whose last number may
+        // then be cut short and still parse: a log must end with a line end
+        if csv.get_ref().last.is_some_and(|b| b != b'\n') {
+            let row = lines.len();
+            return Err(err(
+                path,
+                lines.last().map(|l| (row, *l)),
+                names.last().map_or("<row>", |n| n.as_str()),
+                "ends the file with no line end: the file may have been cut while it was written, and the row's last \
+                 number with it; a whole log ends with a newline (add one if the row is whole)",
+            ));
         }
         let column = |c: &str| found.iter().position(|(n, _)| n == c).map(|k| (&found[k].1, &values[k]));
         let at = |k: usize| Some((k + 1, lines[k]));

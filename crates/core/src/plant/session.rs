@@ -100,8 +100,13 @@ pub struct PlantOutputs {
     /// The torque the gear passed to each arm over the last physics step (N m): the
     /// motor's through a rigid gear, the play's and spring's through a compliant one.
     pub gear_torque_nm: [f64; 3],
-    /// The last physics step's motor outputs (voltage applied, current, joint torque).
+    /// The last physics step's motor outputs (voltage applied, current, joint torque);
+    /// under the multirate gear coupling, those of the step's last winding sub-step.
     pub motor: [MotorOutput; 3],
+    /// The motors' joint torque averaged over the last `step` (N m): what a replay in
+    /// another engine applies over that step. Under the multirate coupling it parts from
+    /// `motor[i].joint_torque_nm` by how much the torque moved within the step.
+    pub mean_joint_torque_nm: [f64; 3],
     /// The currents the drives report: the motors' with the drives' measurement noise
     /// (`[sensors] current_noise_a`).
     pub current_measured_a: [f64; 3],
@@ -141,6 +146,7 @@ pub struct PlantSession {
     watchdog: Watchdog,
     dt_s: f64,
     motor: [MotorOutput; 3],
+    mean_joint_torque: [f64; 3],
     gear_torque: [f64; 3],
     /// The static torques that carry the arms at home (N m, at the gear's output).
     holding_torque: [f64; 3],
@@ -207,6 +213,7 @@ impl PlantSession {
             watchdog: Watchdog::new(model, settings.max_closure_mm * 1e-3),
             dt_s: settings.physics.dt_s,
             motor: [MotorOutput::default(); 3],
+            mean_joint_torque: hold,
             gear_torque: hold,
             holding_torque: hold,
             theta: [0.0; 3],
@@ -240,6 +247,8 @@ impl PlantSession {
         }
         let force = Vector3::from(inputs.platform_force_n);
         let rigid = self.drivetrains.iter().all(Drivetrain::is_rigid);
+        // ∫ joint torque dt over the step, sub-step by sub-step
+        let mut impulse = [0.0; 3];
         for _ in 0..n {
             let omega = self.plant.theta_rate();
             // a compliant gear couples through the arm's angle too
@@ -251,6 +260,7 @@ impl PlantSession {
                     Drive::Current(c) => motors[i].step_current(c[i], speed, h),
                     Drive::JointTorque(t) => MotorOutput { current_a: t[i] / per_amp[i], joint_torque_nm: t[i], ..MotorOutput::default() },
                 };
+                impulse[i] += out[i].joint_torque_nm * h;
                 out[i].joint_torque_nm
             };
             self.gear_torque = match rigid {
@@ -275,6 +285,7 @@ impl PlantSession {
             self.physics_wall_s += tick.elapsed().as_secs_f64();
             self.steps += 1;
         }
+        self.mean_joint_torque = impulse.map(|x| x / (n as f64 * self.dt_s));
         self.sample();
         Ok(())
     }
@@ -320,6 +331,7 @@ impl PlantSession {
             omega_rad_s: self.omega,
             gear_torque_nm: self.gear_torque,
             motor: self.motor,
+            mean_joint_torque_nm: self.mean_joint_torque,
             current_measured_a: self.current_measured,
             platform_fk_m: fk.into(),
             platform_m: kin.base_to_work(self.plant.platform_position()).into(),

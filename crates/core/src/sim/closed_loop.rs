@@ -103,12 +103,10 @@ impl<'a> ClosedLoop<'a> {
             feedforward: s.control.feedforward,
             encoders: EncoderSetup::of(model, &s.sensors),
         };
-        let mut ctrl = s.registry.build(name, &s.controller, &context).map_err(|(key, reason)| Error::Scenario {
-            file: s.source.clone(),
-            location: String::new(),
-            key,
-            reason,
-        })?;
+        let mut ctrl = s
+            .registry
+            .build(name, &s.controller, &context)
+            .map_err(|(key, reason)| s.located(Error::Scenario { file: s.source.clone(), location: String::new(), key, reason }))?;
         let reference = JointReference::new(kin);
         let lamp = s.lamp.as_ref().map(|l| LampClearance::new(model, l));
         // the controller's model of the torques a reference needs: the nominal model and the known payload
@@ -243,6 +241,7 @@ impl<'a> ClosedLoop<'a> {
             voltage_command: voltage,
             current: out.current_measured_a,
             joint_torque: out.motor.map(|m| m.joint_torque_nm),
+            mean_joint_torque: out.mean_joint_torque_nm,
             disturbance_torque: dist_tau,
             disturbance_force: dist_force.into(),
             arm_theta: out.theta_rad,

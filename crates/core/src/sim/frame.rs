@@ -65,7 +65,12 @@ pub struct Frame {
     /// into the plant session (or the FMU) reproduces the run.
     pub voltage_command: [f64; 3],
     pub current: [f64; 3],
+    /// The motors' joint torque at the last physics step's end (its last winding
+    /// sub-step's under the multirate gear coupling).
     pub joint_torque: [f64; 3],
+    /// The motors' joint torque averaged over the control period that just ended: what a
+    /// replay in another engine applies over it.
+    pub mean_joint_torque: [f64; 3],
     pub disturbance_torque: [f64; 3],
     /// The force on the platform from the disturbances (N, base axes): the jet's reaction.
     pub disturbance_force: [f64; 3],

@@ -218,10 +218,19 @@ pub struct TuneReport<'a> {
     /// `values` follow it.
     pub parameters: Vec<&'a str>,
     pub best_values: Vec<f64>,
-    /// The best finalist's cost on the search physics and on the scenarios' own.
+    /// The answer's cost on the search physics and on the scenarios' own.
     pub best_search_cost: f64,
     pub best_final_cost: f64,
+    /// The tune file's own values (the kind's declared order) and their cost at the
+    /// scenarios' own physics: the answer is never worse.
+    pub start_values: Vec<f64>,
     pub start_cost: f64,
+    /// No candidate beat the start: `best.toml` keeps the file's own values.
+    pub best_is_start: bool,
+    /// Candidates the kind's `check` refused (charged the failure penalty without running),
+    /// and the first refusal, `key: reason`.
+    pub refused_candidates: usize,
+    pub first_refusal: Option<String>,
     pub finalists: Vec<Finalist>,
     pub comparison: &'a [Row],
     /// What `best.toml` replays to with `run` (None when its run stopped early).

@@ -195,7 +195,7 @@ impl Tuning {
                     .collect()
             }
         };
-        Ok(Tuning {
+        let tuning = Tuning {
             controller: controller.to_string(),
             space,
             table,
@@ -207,7 +207,20 @@ impl Tuning {
             dimensions,
             search_engine: None,
             cancel: CancelToken::default(),
-        })
+        };
+        // the file's own values, written back where the kind's tunables say they live, must
+        // pass the kind's check: where they do not, a tunable names a key the kind does not
+        // take, and every candidate would be refused
+        if let Some((key, reason)) = tuning.refusal(&tuning.space.own_values(&tuning.base)) {
+            return Err(tuning.file.bad(
+                key,
+                format!(
+                    "the tune writes its parameters here, and the kind refuses even the file's own values: {reason} \
+                     (each `Tunable::key` of the kind must name a key its table takes)"
+                ),
+            ));
+        }
+        Ok(tuning)
     }
 
     /// A scenario with the candidate's values, on plant `p`, at the search or own physics.
@@ -247,6 +260,26 @@ impl Tuning {
         }
     }
 
+    /// Why the controller's kind refuses these values (its `check`: ranges and the
+    /// constraints between parameters), as (key, reason); None when it takes them. A
+    /// refused candidate is charged the failure penalty without running.
+    pub fn refusal(&self, values: &[f64]) -> Option<(String, String)> {
+        let mut s = self.base.clone();
+        self.space.apply(&mut s, values);
+        s.registry.check(&self.controller, &s.controller).err()
+    }
+
+    /// The start: the tune file's own values, evaluated on the search physics and (when
+    /// `rerun` and the search ran elsewhere) at the scenarios' own, so that the tune can
+    /// tell whether its search found anything better.
+    pub fn start(&self, rerun: bool) -> Finalist {
+        let values = self.space.own_values(&self.base);
+        let search_cost = self.cost(&values, true);
+        let own_physics = self.table.search_physics.is_some() || self.search_engine.is_some();
+        let final_cost = if rerun && own_physics { self.cost(&values, false) } else { search_cost };
+        Finalist { index: None, values, search_cost, final_cost }
+    }
+
     /// The tune file with the tuned values written in, running the tuned controller
     /// alone: a plain scenario (`best.toml`) that `run` replays.
     pub fn tuned_document(&self, values: &[f64]) -> Result<String> {
@@ -273,14 +306,16 @@ impl Tuning {
 /// A finalist: its search cost and its cost at the scenarios' own physics.
 #[derive(Debug, Clone, Serialize)]
 pub struct Finalist {
-    pub index: usize,
+    /// Its evaluation in the history; None for the start (the file's own values).
+    pub index: Option<usize>,
     pub values: Vec<f64>,
     pub search_cost: f64,
     pub final_cost: f64,
 }
 
 /// The best `n` distinct evaluations, re-run at the scenarios' own physics (when
-/// `rerun`) and ranked there, best first.
+/// `rerun`) and ranked there, best first. The tune's answer is the first of these or
+/// the start, whichever costs less (`best_of`).
 pub fn finalists(t: &Tuning, history: &[Evaluation], n: usize, rerun: bool) -> Vec<Finalist> {
     let mut order: Vec<&Evaluation> = history.iter().collect();
     order.sort_by(|a, b| a.cost.total_cmp(&b.cost).then(a.index.cmp(&b.index)));
@@ -300,11 +335,28 @@ pub fn finalists(t: &Tuning, history: &[Evaluation], n: usize, rerun: bool) -> V
             let values = t.space.values(&e.unit);
             let own_physics = t.table.search_physics.is_some() || t.search_engine.is_some();
             let final_cost = if rerun && own_physics { t.cost(&values, false) } else { e.cost };
-            Finalist { index: e.index, values, search_cost: e.cost, final_cost }
+            Finalist { index: Some(e.index), values, search_cost: e.cost, final_cost }
         })
         .collect();
     out.sort_by(|a, b| a.final_cost.total_cmp(&b.final_cost).then(a.index.cmp(&b.index)));
     out
+}
+
+/// The tune's answer: the best finalist, or the start where no finalist beats it (a
+/// search never hands back values worse than those it started from).
+pub fn best_of<'a>(finalists: &'a [Finalist], start: &'a Finalist) -> &'a Finalist {
+    match finalists.first() {
+        Some(f) if f.final_cost < start.final_cost => f,
+        _ => start,
+    }
+}
+
+/// The candidates of `history` that the controller's kind refused: how many, and the
+/// first refusal's (key, reason).
+pub fn refusals(t: &Tuning, history: &[Evaluation]) -> (usize, Option<(String, String)>) {
+    let mut refused = history.iter().filter_map(|e| t.refusal(&t.space.values(&e.unit)));
+    let first = refused.next();
+    (first.is_some() as usize + refused.count(), first)
 }
 
 #[cfg(test)]
@@ -323,6 +375,17 @@ mod tests {
         }
         // and the same seed on one thread records the same evaluations
         assert_eq!(optimize(&[0.9, 0.1, 0.5], 400, 3, 1, &CancelToken::default(), &bowl, |_| ()).unwrap(), h);
+    }
+
+    #[test]
+    fn the_answer_is_never_worse_than_the_start() {
+        let f = |index, final_cost| Finalist { index, values: vec![], search_cost: final_cost, final_cost };
+        let start = f(None, 277.0);
+        assert_eq!(best_of(&[f(Some(3), 527.0)], &start).index, None);
+        assert_eq!(best_of(&[f(Some(3), 200.0)], &start).index, Some(3));
+        // a tie keeps the start: the search found nothing better
+        assert_eq!(best_of(&[f(Some(3), 277.0)], &start).index, None);
+        assert_eq!(best_of(&[], &start).index, None);
     }
 
     #[test]

@@ -115,14 +115,21 @@ impl Space {
             .collect()
     }
 
+    /// A scenario's own values, one per dimension, as its controller runs them (the
+    /// kind's default where its table leaves one out; not clamped to the bounds).
+    pub fn own_values(&self, s: &Scenario) -> Vec<f64> {
+        let table = self.effective(s);
+        self.params.iter().map(|p| get_number(&table, p.key).unwrap_or(p.default)).collect()
+    }
+
     /// The unit point of a scenario's own values (clamped to the bounds).
     pub fn unit_of(&self, s: &Scenario) -> Vec<f64> {
-        let table = self.effective(s);
         self.params
             .iter()
-            .map(|p| {
+            .zip(self.own_values(s))
+            .map(|(p, v)| {
                 let [lo, hi] = p.spec.bounds;
-                let v = get_number(&table, p.key).unwrap_or(p.default).clamp(lo, hi);
+                let v = v.clamp(lo, hi);
                 match p.spec.scale {
                     ParamScale::Linear => (v - lo) / (hi - lo),
                     ParamScale::Log => (v.ln() - lo.ln()) / (hi.ln() - lo.ln()),

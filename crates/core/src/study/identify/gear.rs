@@ -73,7 +73,10 @@ fn fit_on(m: &Measurements, arm: usize, tau_c: &[f64], twist: &[f64], sign: &[f6
     if fewer < SIDE_SAMPLES {
         return Err(format!(
             "the torque of gear {} stayed on one side of its play ({fewer} contact samples on the other, fewer than {SIDE_SAMPLES}), \
-             so its play does not show; design the experiment so that every gear's torque reverses",
+             so its play does not show. Design the experiment so that every gear's torque reverses: the design \
+             reverses each gear with the heaviest machine it is told of, so add the heaviest payload the machine may carry \
+             to the base scenario before `identify design`, as `[uncertainty] unknown_payload_kg = {{ uniform = [0, M] }}` \
+             (M in kg)",
             arm + 1
         ));
     }

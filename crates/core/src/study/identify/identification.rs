@@ -34,6 +34,26 @@ pub struct Estimate {
     /// Whether it went into the identified machine: an estimate these data leave too
     /// uncertain, or outside what the key allows, is reported but kept nominal.
     pub kept: bool,
+    /// Why the logs cannot pin it, where they cannot whatever its standard error (it is
+    /// then held nominal).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub held: Option<String>,
+}
+
+/// A key held at its nominal value, and why.
+#[derive(Debug, Clone, Serialize)]
+pub struct Held {
+    pub key: String,
+    /// 1-based; None for a machine-wide value.
+    pub arm: Option<usize>,
+    pub reason: String,
+}
+
+impl Held {
+    /// The key as the machine file's `[held_nominal]` names it: `key` or `key[arm]`.
+    pub fn name(&self) -> String {
+        self.arm.map_or(self.key.clone(), |a| format!("{}[{a}]", self.key))
+    }
 }
 
 /// A pair the data hardly tell apart.
@@ -54,6 +74,9 @@ pub struct Identification {
     pub correlated: Vec<Correlated>,
     /// Keys these logs cannot identify, and why.
     pub not_identified: Vec<String>,
+    /// The `[plant]` keys (one arm's, or the machine's) that the logs estimate but cannot
+    /// pin, held at their nominal value in the machine: the machine file marks each.
+    pub held: Vec<Held>,
     /// Each stage's residual RMS (its unit in the name) and its regressor's condition number.
     pub residuals: Vec<(String, f64, f64)>,
     pub samples: usize,
@@ -98,9 +121,28 @@ pub fn identify(model: &DeltaModel, known_payload_kg: f64, logs: &[MachineLog]) 
             .collect::<Result<Vec<_>>>()?;
         Ok(merge(&each))
     };
+    // a compliant gear parts the arm from the motor by its play and twist, which a motor
+    // encoder alone cannot see: the mechanism read through it fits masses that are not
+    // the machine's (a residual 70 times the one with both encoders), so such logs are
+    // refused rather than identified wrongly
+    if let Some(log) = logs.iter().find(|l| l.encoder(crate::plant::EncoderLocation::Arm).is_none()) {
+        if let Some(a) = actuators.iter().find(|a| a.gearhead.compliance.is_some()) {
+            return Err(log.lacks(
+                &crate::machine_log::columns::axes(crate::machine_log::columns::ARM_COUNTS)[0],
+                &format!(
+                    "the model's gears ({}) have play and compliance, so the arm's angle parts from the motor encoder's by \
+                     the gear's play and twist, which a motor encoder alone cannot see; the masses, the payload and the \
+                     friction need the arm's angle, and the gears their twist: log the arm encoders too \
+                     ([sensors] encoders = [\"motor\", \"arm\"])",
+                    a.gearhead.part
+                ),
+            ));
+        }
+    }
     let mut plant = PlantSection::default();
     let mut estimates = Vec::new();
     let mut residuals = Vec::new();
+    let mut held: Vec<Held> = Vec::new();
     let mut not_identified = vec![
         "platform_mass_scale: the platform and a payload on it are one point mass to the arms; the payload carries both".to_string(),
         "unknown_payload_offset_mm: the parallelograms keep the platform level, so the joints never feel where on it a load sits"
@@ -181,7 +223,12 @@ pub fn identify(model: &DeltaModel, known_payload_kg: f64, logs: &[MachineLog]) 
                 estimates.push(estimate("backlash_scale", i, backlash / c.backlash_rad, sb / c.backlash_rad));
                 residuals.push((format!("gear {} (N m)", i + 1), fit.rms, fit.condition));
             }
-            Err(why) => not_identified.push(format!("backlash_scale, gear_stiffness_scale of arm {}: {why}", i + 1)),
+            Err(why) => {
+                not_identified.push(format!("backlash_scale, gear_stiffness_scale of arm {}: {why}", i + 1));
+                for key in ["gear_stiffness_scale", "backlash_scale"] {
+                    held.push(Held { key: key.into(), arm: Some(i + 1), reason: why.clone() });
+                }
+            }
         }
     }
 
@@ -205,7 +252,7 @@ pub fn identify(model: &DeltaModel, known_payload_kg: f64, logs: &[MachineLog]) 
         estimates.push(estimate("upper_arm_mass_scale", j, 1.0 + p[j], se[j]));
     }
     plant.unknown_payload_kg = p[3].max(0.0);
-    estimates.push(Estimate { key: "unknown_payload_kg".into(), arm: None, value: p[3], std_error: se[3], kept: true });
+    estimates.push(Estimate { key: "unknown_payload_kg".into(), arm: None, value: p[3], std_error: se[3], kept: true, held: None });
     for i in 0..3 {
         let f = &friction[i];
         let (fv, fc, dfs) = (p[4 + i], p[7 + i], p[10 + i]);
@@ -233,7 +280,7 @@ pub fn identify(model: &DeltaModel, known_payload_kg: f64, logs: &[MachineLog]) 
         }
     }
     let rods = rigid_body::ROD_INERTIA;
-    estimates.push(Estimate { key: ROD_INERTIA_KEY.into(), arm: None, value: p[rods], std_error: se[rods], kept: false });
+    estimates.push(Estimate { key: ROD_INERTIA_KEY.into(), arm: None, value: p[rods], std_error: se[rods], kept: false, held: None });
     not_identified.push(format!(
         "{ROD_INERTIA_KEY}: the rods' rotational inertia the closed-form model leaves out, {:.5} ± {:.5} kg m² per parallelogram, \
          fitted so that it does not bend the masses; the URDF's rods carry it, no [plant] key does",
@@ -252,27 +299,71 @@ pub fn identify(model: &DeltaModel, known_payload_kg: f64, logs: &[MachineLog]) 
         .chain((1..=3).map(|i| format!("stribeck_velocity_scale[{i}]")))
         .collect();
     let correlated = correlated_pairs(&joint, &names);
-    screen(&mut plant, &mut estimates, &mut not_identified);
-    Ok(Identification { plant, estimates, correlated, not_identified, residuals, samples: merged.samples, refinement: None })
+    if merged.arms[0].electrical.is_none() {
+        hold_torque_scaled(&mut estimates, &mut not_identified);
+    }
+    screen(&mut plant, &mut estimates, &mut not_identified, &mut held);
+    Ok(Identification { plant, estimates, correlated, not_identified, held, residuals, samples: merged.samples, refinement: None })
 }
 
-/// Keeps nominal what the data leave too uncertain or outside the key's range.
-fn screen(plant: &mut PlantSection, estimates: &mut [Estimate], not_identified: &mut Vec<String>) {
+/// The keys whose estimates scale with the torque constant: the current says a torque
+/// only through it. Without voltages the constant is the catalogue's, and a machine's
+/// own, off by a few per cent, would pass into every one of them (the masses most).
+const TORQUE_SCALED: &[&str] = &[
+    "gear_stiffness_scale",
+    "upper_arm_mass_scale",
+    "unknown_payload_kg",
+    "viscous_damping_scale",
+    "coulomb_friction_scale",
+    "static_friction_scale",
+];
+
+/// Without voltages: the torque-scaled keys are reported in units of the catalogue's
+/// torque constant and held nominal; the play and the Stribeck velocities, ratios the
+/// constant cancels from, are kept.
+fn hold_torque_scaled(estimates: &mut [Estimate], not_identified: &mut Vec<String>) {
+    for e in estimates.iter_mut().filter(|e| e.kept && TORQUE_SCALED.contains(&e.key.as_str())) {
+        e.kept = false;
+        e.held = Some(
+            "the logs carry no voltages (voltage_v_1..3), so the torque constant is not identified and this key, \
+             which scales with it, is known only in units of the catalogue's constant"
+                .into(),
+        );
+    }
+    not_identified.push(format!(
+        "{}: each scales with the torque constant, which only the voltages pin; reported in units of the catalogue's \
+         constant and held nominal",
+        TORQUE_SCALED.join(", ")
+    ));
+}
+
+/// Keeps nominal what the data leave too uncertain or outside the key's range, and what
+/// was held before (`Estimate::held`); each such key is listed in `held`.
+fn screen(plant: &mut PlantSection, estimates: &mut [Estimate], not_identified: &mut Vec<String>, held: &mut Vec<Held>) {
     let mut table = match toml::Value::try_from(&*plant) {
         Ok(toml::Value::Table(t)) => t,
         _ => return,
     };
-    for e in estimates.iter_mut().filter(|e| e.kept) {
+    for e in estimates.iter_mut().filter(|e| e.kept || e.held.is_some()) {
         let payload = e.key == "unknown_payload_kg";
         let uncertain = e.std_error > MAX_RELATIVE_ERROR * e.value.abs();
         let outside = if payload { e.value < 0.0 } else { e.value <= 0.0 };
-        if !(uncertain || outside) {
-            continue;
-        }
+        let reason = match (&e.held, outside, uncertain) {
+            (Some(why), _, _) => why.clone(),
+            (None, true, _) => format!("the estimate {:.4} ± {:.4} is outside what the key allows", e.value, e.std_error),
+            (None, false, true) => {
+                format!("the estimate {:.4} ± {:.4} is more uncertain than a quarter of its value", e.value, e.std_error)
+            }
+            (None, false, false) => continue,
+        };
         e.kept = false;
-        let arm = e.arm.map_or(String::new(), |a| format!(" of arm {a}"));
-        let why = if outside { "is outside what the key allows" } else { "is more uncertain than a quarter of its value" };
-        not_identified.push(format!("{}{arm}: the estimate {:.4} ± {:.4} {why}; kept nominal", e.key, e.value, e.std_error));
+        if e.held.is_none() {
+            let arm = e.arm.map_or(String::new(), |a| format!(" of arm {a}"));
+            not_identified.push(format!("{}{arm}: {reason}; kept nominal", e.key));
+        }
+        if !held.iter().any(|h| h.key == e.key && h.arm == e.arm) {
+            held.push(Held { key: e.key.clone(), arm: e.arm, reason });
+        }
         let nominal = if payload { 0.0 } else { 1.0 };
         match (e.arm, table.get_mut(&e.key)) {
             (Some(a), Some(toml::Value::Array(v))) => v[a - 1] = toml::Value::Float(nominal),
@@ -320,9 +411,10 @@ impl Identification {
                     let arm = e.arm.map_or(String::new(), |a| format!(" of arm {a}"));
                     let earlier = format!("{}{arm}: the estimate", e.key);
                     self.not_identified.retain(|n| !n.starts_with(&earlier));
+                    self.held.retain(|h| !(h.key == r.key && h.arm == r.arm));
                 }
             }
-            screen(&mut self.plant, &mut self.estimates, &mut self.not_identified);
+            screen(&mut self.plant, &mut self.estimates, &mut self.not_identified, &mut self.held);
         }
         self.refinement = Some(refinement);
         Ok(())
@@ -348,7 +440,8 @@ impl Identification {
                 (_, v) => *v = toml::Value::Float(e.std_error),
             }
         }
-        crate::config::MachineFile { plant, standard_errors: errors }
+        let held_nominal = self.held.iter().map(|h| (h.name(), toml::Value::String(h.reason.clone()))).collect();
+        crate::config::MachineFile { plant, standard_errors: errors, held_nominal }
     }
 }
 
@@ -365,7 +458,7 @@ fn cap_currents(actuators: &[crate::robot::ActuatorSpec], windings: [(f64, f64);
 }
 
 fn estimate(key: &str, arm: usize, value: f64, std_error: f64) -> Estimate {
-    Estimate { key: key.into(), arm: Some(arm + 1), value, std_error, kept: true }
+    Estimate { key: key.into(), arm: Some(arm + 1), value, std_error, kept: true, held: None }
 }
 
 fn correlated_pairs(fit: &Fit, names: &[String]) -> Vec<Correlated> {
