@@ -132,6 +132,59 @@ fn bad_designs_exit_2_naming_the_key() {
     refused("unknown_motor", |t| t.replace("\"maxon RE 40 148867\"", "\"maxon RE 99\""), "drivetrain.motor", "not in the catalogue");
     refused("unknown_key", |t| t.replace("[geometry]\n", "[geometry]\nbase_diameter_mm = 400.0\n"), "geometry", "unknown field");
     refused("shadowing", |t| format!("{t}{}", own_motor("maxon RE 40 148867")), "catalogue", "give yours another");
+    // a wall of half the profile or more is a solid bar, or heavier than one
+    let walled = |t: &str| t.replacen("mass_kg = 0.216", "wall_mm = 10.0\nmaterial = \"aluminium 6063\"", 1);
+    refused("thick_wall", walled, "parts.upper_arm_tube.wall_mm", "under half the profile's smaller side (20 mm)");
+    // an own gearhead's figures are checked with its key and line
+    let geared = |field: &str, value: &str| {
+        let gear = own_gearhead().replacen(&format!("\n{field} = "), &format!("\n{field} = {value}\n# was "), 1);
+        move |t: &str| t.replace("gearhead = \"maxon GP 42 C 91:1\"", "gearhead = \"my 55\"") + &gear
+    };
+    refused("ratio_zero", geared("ratio", "0"), "catalogue.gearheads.my 55.ratio", "its ratio is 1 or more");
+    refused("efficiency", geared("efficiency", "1.5"), "catalogue.gearheads.my 55.efficiency", "an efficiency lies in (0, 1]");
+    refused(
+        "comment",
+        |t| t.replace("description = \"Default delta-twin mechanism\"", "description = \"a -- b\""),
+        "description",
+        "XML comment",
+    );
+    let long = "x".repeat(3000);
+    refused("long", move |t: &str| t.replace("Default delta-twin mechanism", &long), "description", "at most 2000");
+    // and a design file is at most 1 MiB, like an input of its kind
+    let big = dir("bad_big").join("big.design.toml");
+    std::fs::write(&big, " ".repeat(2 * 1024 * 1024)).unwrap();
+    let out = bin().args(["model", "new"]).arg(&big).arg("--no-search").output().unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{err}");
+    assert!(err.contains("big.design.toml") && err.contains("1048576-byte limit"), "{err}");
+}
+
+/// A gearhead of one's own, 55:1, under the name "my 55".
+fn own_gearhead() -> String {
+    "\n[catalogue.gearheads.\"my 55\"]\npart = \"my own 55:1\"\nsource = \"its builder's sheet\"\n\
+     stiffness_source = \"its builder's sheet\"\nratio = 55\nefficiency = 0.9\ninertia_kg_m2 = 0.000002\n\
+     continuous_torque_nm = 20.0\nintermittent_torque_nm = 30.0\nbacklash_deg = 0.1\ntorsional_stiffness_nm_per_arcmin = 2.0\n"
+        .to_string()
+}
+
+/// A name with XML's special characters is escaped in the URDF, which then loads; an
+/// `--out` that is a file is refused before anything is written.
+#[test]
+fn xml_characters_are_escaped_and_an_out_file_is_refused() {
+    let d = dir("xml_name");
+    let design = d.join("xml.design.toml");
+    let shipped = std::fs::read_to_string(common::root().join("models/delta.design.toml")).unwrap();
+    std::fs::write(&design, shipped.replace("name = \"delta_cleaner\"", "name = \"a\\\"&<b\"")).unwrap();
+    ok(bin().args(["model", "new"]).arg(&design).arg("--out").arg(&d).arg("--no-search"));
+    let urdf = std::fs::read_to_string(d.join("xml.urdf")).unwrap();
+    assert!(urdf.contains("<robot name=\"a&quot;&amp;&lt;b\">"), "escaped");
+    ok(bin().args(["model", "--model"]).arg(d.join("xml.urdf")).arg("--json"));
+    let file = d.join("a_file");
+    std::fs::write(&file, "").unwrap();
+    let out = bin().args(["model", "new"]).arg(&design).arg("--out").arg(&file).arg("--no-search").output().unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{err}");
+    assert!(err.contains("--out") && err.contains("is a file"), "{err}");
 }
 
 /// A motor entry of one's own under `name`: the RE 40's figures with a stronger winding.

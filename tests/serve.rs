@@ -251,6 +251,10 @@ fn an_emergency_stop_during_a_move_stops_the_platform_within_its_documented_time
     assert_eq!(out["emergency_stop"], true);
     assert_eq!(out["drives_on_after"], false);
     assert!(out["drift_with_brakes_mm"].as_f64().unwrap() < 0.5, "{}", out["drift_with_brakes_mm"]);
+    // the drives go off at the reference's standstill (docs/commissioning.md gives the
+    // platform's speed then and the sag before the brakes hold)
+    assert!(out["drives_off_s"].as_f64().unwrap() <= t, "{out}");
+    assert!(out["sag_after_drives_off_mm"].as_f64().unwrap() < 1.0, "{out}");
     assert_eq!(out["move_before_reset"]["status"], "BadInvalidState");
     assert_eq!(out["state_after_reset"], "GroupDisabled");
 }

@@ -55,6 +55,12 @@ fn stem(design: &Path) -> String {
 pub fn run(args: NewArgs) -> Result<()> {
     let file = DesignFile::load(&args.design)?;
     let out = args.out.clone().unwrap_or_else(|| args.design.parent().map(Path::to_path_buf).unwrap_or_default());
+    if out.exists() && !out.is_dir() {
+        return Err(Error::Input(format!(
+            "--out {}: is a file; give a folder, where the URDF, its scenarios and its report go",
+            out.display()
+        )));
+    }
     let name = stem(&args.design);
     let design_name = args.design.file_name().map(|n| n.to_string_lossy().to_string()).unwrap_or_default();
     let text = urdf_text(&file.resolved, &file.design.description, &format!("`delta-twin model new` from {design_name}"));
@@ -64,7 +70,7 @@ pub fn run(args: NewArgs) -> Result<()> {
         file: args.design.clone(),
         location: String::new(),
         key: "<design>".into(),
-        reason: format!("the URDF it makes does not load: {e}"),
+        reason: format!("the URDF it would make does not load, so nothing was written: {e}"),
     })?;
     std::fs::create_dir_all(&out).map_err(|e| Error::Write { file: out.clone(), reason: e.to_string() })?;
     write_bytes(&urdf, text.as_bytes())?;

@@ -34,12 +34,13 @@ async def estop(m):
     at_stop = await physics(m)
     t_stop = await m.read("AxesGroup.SimulatedTime")
     await m.call("EmergencyStop")
-    track, k = [at_stop], 0
+    track, drives, k = [at_stop], [True], 0
     while k < 2000:
         await m.step(1)
         k += 1
         track.append(await physics(m))
-        if k > 20 and math.dist(track[-1], track[-21]) < 0.01:  # under 0.5 mm/s over 20 ms
+        drives.append(await m.read("SafetyState.DrivesOn"))
+        if k > 20 and not drives[-1] and math.dist(track[-1], track[-21]) < 0.01:  # under 0.5 mm/s over 20 ms
             break
     # the time to standstill: when the platform came within 0.01 mm of where it ended
     end = track[-1]
@@ -53,6 +54,11 @@ async def estop(m):
         "error_text": await m.read("AxesGroup.ErrorText"),
         "emergency_stop": await m.read("SafetyState.EmergencyStop"),
         "t_stop": t_stop,
+        # the drives go off at the reference's standstill: the platform's speed then, and
+        # how far it sags before the brakes hold it
+        "drives_off_s": drives.index(False) * 1e-3,
+        "speed_at_drives_off_mm_s": math.dist(track[drives.index(False)], track[drives.index(False) - 1]) / 1e-3,
+        "sag_after_drives_off_mm": math.dist(track[drives.index(False)], end),
     }
     await m.step(200)
     out["drives_on_after"] = await m.read("SafetyState.DrivesOn")

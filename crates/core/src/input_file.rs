@@ -11,6 +11,10 @@ use crate::error::{Error, Result};
 /// URDF is 30 kB), far below what would strain memory.
 pub const MAX_INPUT_BYTES: u64 = 16 * 1024 * 1024;
 
+/// The largest design file read (`model new`): a design is a page of TOML, and what it
+/// says is copied into the URDF it makes.
+pub const MAX_DESIGN_BYTES: u64 = 1024 * 1024;
+
 /// The largest machine log read, streamed (an hour at 1 kHz with both encoders is
 /// about 1.6 GB).
 pub const MAX_LOG_BYTES: u64 = 4 * 1024 * 1024 * 1024;
@@ -37,20 +41,29 @@ pub fn open_stream(path: &Path) -> Result<std::io::Take<std::fs::File>> {
 
 /// The bytes of the regular file at `path`, or why it is not read.
 pub fn read_bytes(path: &Path) -> Result<Vec<u8>> {
+    read_bytes_at_most(path, MAX_INPUT_BYTES)
+}
+
+fn read_bytes_at_most(path: &Path, limit: u64) -> Result<Vec<u8>> {
     let refuse = |reason: String| Error::Read { file: path.to_path_buf(), reason };
-    let (file, len) = open_regular(path, MAX_INPUT_BYTES)?;
+    let (file, len) = open_regular(path, limit)?;
     let mut bytes = Vec::with_capacity(len as usize);
     // a file that grows while it is read still stops at the limit
-    file.take(MAX_INPUT_BYTES + 1).read_to_end(&mut bytes).map_err(|e| refuse(e.to_string()))?;
-    if bytes.len() as u64 > MAX_INPUT_BYTES {
-        return Err(refuse(format!("grew past the {MAX_INPUT_BYTES}-byte limit for an input file while it was read")));
+    file.take(limit + 1).read_to_end(&mut bytes).map_err(|e| refuse(e.to_string()))?;
+    if bytes.len() as u64 > limit {
+        return Err(refuse(format!("grew past the {limit}-byte limit for this input while it was read")));
     }
     Ok(bytes)
 }
 
 /// The text of the regular file at `path` (UTF-8), or why it is not read.
 pub fn read_text(path: &Path) -> Result<String> {
-    String::from_utf8(read_bytes(path)?)
+    read_text_at_most(path, MAX_INPUT_BYTES)
+}
+
+/// [`read_text`] with a limit of its own (a design file's [`MAX_DESIGN_BYTES`]).
+pub fn read_text_at_most(path: &Path, limit: u64) -> Result<String> {
+    String::from_utf8(read_bytes_at_most(path, limit)?)
         .map_err(|_| Error::Read { file: path.to_path_buf(), reason: "is not UTF-8 text (binary file?)".into() })
 }
 

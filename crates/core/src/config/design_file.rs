@@ -17,7 +17,7 @@ pub struct DesignFile {
 
 impl DesignFile {
     pub fn load(path: &Path) -> Result<Self> {
-        let text = crate::read_text(path)?;
+        let text = crate::input_file::read_text_at_most(path, crate::input_file::MAX_DESIGN_BYTES)?;
         Self::from_text(path, &text)
     }
 

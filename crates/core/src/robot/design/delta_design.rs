@@ -281,6 +281,20 @@ fn home_angle(rr: f64, lb: f64, la: f64, z: f64) -> Option<f64> {
 impl Design {
     /// Checks the design and derives the URDF's numbers; Err names the key and the reason.
     pub fn resolve(&self) -> Result<Resolved, DesignError> {
+        if self.name.trim().is_empty() {
+            return Err(err("name", "the robot needs a name"));
+        }
+        // the description opens the URDF's comment, which `--` would end early
+        if self.description.contains("--") || self.description.ends_with('-') {
+            return Err(err("description", "may not contain `--` or end with `-`: it is written into an XML comment"));
+        }
+        if self.description.chars().count() > MAX_DESCRIPTION_CHARS {
+            return Err(err(
+                "description",
+                format!("{} characters; a description is at most {MAX_DESCRIPTION_CHARS}", self.description.chars().count()),
+            ));
+        }
+        check_own_parts(&self.catalogue)?;
         let catalogue = Catalogue::with(&self.catalogue).map_err(|r| err("catalogue", r))?;
         let g = &self.geometry;
         let base_radius = length("geometry.base_radius_mm", g.base_radius_mm)?;
@@ -335,6 +349,14 @@ impl Design {
         let p = &self.parts;
         let t = &p.upper_arm_tube;
         let (tw, th) = (length("parts.upper_arm_tube.width_mm", t.width_mm)?, length("parts.upper_arm_tube.height_mm", t.height_mm)?);
+        if let Some(w) = t.wall_mm {
+            if !(w > 0.0 && 2.0 * w < t.width_mm.min(t.height_mm)) {
+                return Err(err(
+                    "parts.upper_arm_tube.wall_mm",
+                    format!("{w} mm: a wall is positive and under half the profile's smaller side ({} mm)", t.width_mm.min(t.height_mm)),
+                ));
+            }
+        }
         let tube_volume = t.wall_mm.map(|w| (tw * th - (tw - 2.0 * m(w)) * (th - 2.0 * m(w))) * upper_arm);
         let tube_mass =
             PartMass { mass_kg: t.mass_kg, material: t.material.as_deref() }.resolve("parts.upper_arm_tube", &catalogue, tube_volume)?;
@@ -350,6 +372,14 @@ impl Design {
             Some(block_size.iter().product()),
         )?;
         let rod_radius = length("parts.rod.radius_mm", p.rod.radius_mm)?;
+        if let Some(ri) = p.rod.inner_radius_mm {
+            if !(ri >= 0.0 && ri < p.rod.radius_mm) {
+                return Err(err(
+                    "parts.rod.inner_radius_mm",
+                    format!("{ri} mm: from 0 to under the rod's radius ({} mm)", p.rod.radius_mm),
+                ));
+            }
+        }
         let rod_volume = p.rod.inner_radius_mm.map(|ri| std::f64::consts::PI * (rod_radius * rod_radius - m(ri).powi(2)) * forearm);
         let rod_mass =
             PartMass { mass_kg: p.rod.mass_kg, material: p.rod.material.as_deref() }.resolve("parts.rod", &catalogue, rod_volume)?;
@@ -431,6 +461,81 @@ impl Design {
             gear_damping,
         })
     }
+}
+
+/// The longest description a design may carry into its URDF.
+const MAX_DESCRIPTION_CHARS: usize = 2000;
+
+/// A design's own catalogue entries, checked as the shipped ones are by their tests: each
+/// figure in its physical range, with the entry's key (`catalogue.gearheads.NAME.ratio`).
+fn check_own_parts(own: &Catalogue) -> Result<(), DesignError> {
+    let key = |kind: &str, name: &str, field: &str| format!("catalogue.{kind}.{name}.{field}");
+    let above_zero = |kind: &str, name: &str, fields: &[(&str, f64)]| -> Result<(), DesignError> {
+        for (field, v) in fields {
+            if !(v.is_finite() && *v > 0.0) {
+                return Err(err(&key(kind, name, field), format!("{v}: must be positive")));
+            }
+        }
+        Ok(())
+    };
+    for (name, g) in &own.gearheads {
+        let k = |f: &str| key("gearheads", name, f);
+        if !(g.ratio.value() >= 1.0 && g.ratio.value().is_finite()) {
+            return Err(err(&k("ratio"), format!("{}: a gearhead reduces the speed, so its ratio is 1 or more", g.ratio.value())));
+        }
+        if !(g.efficiency.value() > 0.0 && g.efficiency.value() <= 1.0) {
+            return Err(err(&k("efficiency"), format!("{}: an efficiency lies in (0, 1]", g.efficiency.value())));
+        }
+        above_zero(
+            "gearheads",
+            name,
+            &[
+                ("continuous_torque_nm", g.continuous_torque_nm.value()),
+                ("intermittent_torque_nm", g.intermittent_torque_nm.value()),
+                ("torsional_stiffness_nm_per_arcmin", g.torsional_stiffness_nm_per_arcmin),
+            ],
+        )?;
+        non_negative(&k("inertia_kg_m2"), g.inertia_kg_m2.value())?;
+        non_negative(&k("backlash_deg"), g.backlash_deg)?;
+    }
+    for (name, m) in &own.motors {
+        above_zero(
+            "motors",
+            name,
+            &[
+                ("resistance_ohm", m.resistance_ohm.value()),
+                ("inductance_h", m.inductance_h.value()),
+                ("torque_constant_nm_per_a", m.torque_constant_nm_per_a.value()),
+                ("speed_constant_rpm_per_v", m.speed_constant_rpm_per_v.value()),
+                ("rotor_inertia_kg_m2", m.rotor_inertia_kg_m2.value()),
+                ("nominal_current_a", m.nominal_current_a.value()),
+            ],
+        )?;
+        non_negative(&key("motors", name, "no_load_current_a"), m.no_load_current_a.value())?;
+    }
+    for (name, d) in &own.drives {
+        above_zero(
+            "drives",
+            name,
+            &[
+                ("supply_voltage_v", d.supply_voltage_v.value()),
+                ("peak_current_a", d.peak_current_a.value()),
+                ("continuous_current_a", d.continuous_current_a.value()),
+                ("peak_current_time_s", d.peak_current_time_s.value()),
+            ],
+        )?;
+    }
+    for (name, e) in &own.encoders {
+        above_zero("encoders", name, &[("counts_per_motor_rev", e.counts_per_motor_rev.value())])?;
+    }
+    for (name, e) in &own.arm_encoders {
+        above_zero("arm_encoders", name, &[("counts_per_rev", e.counts_per_rev.value())])?;
+        non_negative(&key("arm_encoders", name, "noise_counts"), e.noise_counts.value())?;
+    }
+    for (name, m) in &own.materials {
+        above_zero("materials", name, &[("density_kg_m3", m.density_kg_m3)])?;
+    }
+    Ok(())
 }
 
 fn non_negative(key: &str, v: f64) -> Result<f64, DesignError> {

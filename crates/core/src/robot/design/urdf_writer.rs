@@ -113,6 +113,11 @@ fn phi(i: usize) -> f64 {
 }
 
 /// The URDF text of `d`; `generator` names what wrote it (the header's first line).
+/// `text` as an XML attribute's value: the five special characters escaped.
+fn xml(text: &str) -> String {
+    text.replace('&', "&amp;").replace('<', "&lt;").replace('>', "&gt;").replace('"', "&quot;").replace('\'', "&apos;")
+}
+
 pub fn urdf_text(d: &Resolved, description: &str, generator: &str) -> String {
     let (rb, rp, lb, la, width, home_z, t0) =
         (d.base_radius, d.platform_radius, d.upper_arm, d.forearm, d.rod_spacing, d.home_z, d.home_theta);
@@ -129,7 +134,7 @@ pub fn urdf_text(d: &Resolved, description: &str, generator: &str) -> String {
         ),
         format!("     home platform at (0, 0, {}) mm, home arm angle {:.6} deg.", g(home_z * 1e3, 6), t0.to_degrees()),
         "     The zero configuration is the assembled home pose with every loop closed. -->".into(),
-        format!("<robot name=\"{}\">", d.name),
+        format!("<robot name=\"{}\">", xml(&d.name)),
         "  <material name=\"aluminium\"><color rgba=\"0.75 0.77 0.80 1\"/></material>".into(),
         "  <material name=\"carbon\"><color rgba=\"0.12 0.12 0.14 1\"/></material>".into(),
         "  <material name=\"steel\"><color rgba=\"0.55 0.55 0.58 1\"/></material>".into(),
@@ -265,11 +270,11 @@ pub fn urdf_text(d: &Resolved, description: &str, generator: &str) -> String {
         o.push(format!("      <mechanicalReduction>{}</mechanicalReduction>", gh.ratio));
         o.push(format!(
             "      <motor part=\"{}\" resistance_ohm=\"{}\" inductance_h=\"{}\"\n             torque_constant_nm_per_a=\"{}\" speed_constant_rpm_per_v=\"{}\" rotor_inertia_kg_m2=\"{}\"\n             nominal_current_a=\"{}\" no_load_current_a=\"{}\"/>",
-            m.part, m.resistance_ohm, m.inductance_h, m.torque_constant_nm_per_a, m.speed_constant_rpm_per_v, m.rotor_inertia_kg_m2, m.nominal_current_a, m.no_load_current_a
+            xml(&m.part), m.resistance_ohm, m.inductance_h, m.torque_constant_nm_per_a, m.speed_constant_rpm_per_v, m.rotor_inertia_kg_m2, m.nominal_current_a, m.no_load_current_a
         ));
         o.push(format!(
             "      <gearhead part=\"{}\" efficiency=\"{}\" inertia_kg_m2=\"{}\"\n                continuous_torque_nm=\"{}\" intermittent_torque_nm=\"{}\"\n                backlash_rad=\"{}\" torsional_stiffness_nm_per_rad=\"{}\"\n                torsional_damping_nm_s_per_rad=\"{}\"/>",
-            gh.part,
+            xml(&gh.part),
             gh.efficiency,
             gh.inertia_kg_m2,
             gh.continuous_torque_nm,
@@ -280,13 +285,15 @@ pub fn urdf_text(d: &Resolved, description: &str, generator: &str) -> String {
         ));
         o.push(format!(
             "      <drive part=\"{}\" supply_voltage_v=\"{}\" peak_current_a=\"{}\"\n             continuous_current_a=\"{}\" peak_current_time_s=\"{}\"/>",
-            dr.part, dr.supply_voltage_v, dr.peak_current_a, dr.continuous_current_a, dr.peak_current_time_s
+            xml(&dr.part), dr.supply_voltage_v, dr.peak_current_a, dr.continuous_current_a, dr.peak_current_time_s
         ));
-        o.push(format!("      <encoder part=\"{}\" counts_per_motor_rev=\"{}\"/>", en.part, en.counts_per_motor_rev));
+        o.push(format!("      <encoder part=\"{}\" counts_per_motor_rev=\"{}\"/>", xml(&en.part), en.counts_per_motor_rev));
         if let Some(ae) = &d.arm_encoder {
             o.push(format!(
                 "      <arm_encoder part=\"{}\" counts_per_rev=\"{}\" noise_counts=\"{}\"/>",
-                ae.part, ae.counts_per_rev, ae.noise_counts
+                xml(&ae.part),
+                ae.counts_per_rev,
+                ae.noise_counts
             ));
         }
         o.push("    </actuator>".into());
