@@ -154,3 +154,32 @@ fn a_log_without_voltages_holds_what_it_cannot_pin_and_says_so_in_the_machine_fi
         "{marked:?}"
     );
 }
+
+/// A log the twin wrote on rapier carries the solver's own dissipation, which reads as
+/// viscous damping: the output says so, with its measured size; on the analytic engine
+/// it says nothing of it.
+#[test]
+fn a_log_the_twin_wrote_on_rapier_reports_the_viscous_bias_it_carries() {
+    let on_rapier = experiment("on_rapier", |t| t.replacen("engine = \"analytic\"\n", "", 1));
+    let log = logged(&on_rapier);
+    let out = identify(&log, &on_rapier, "on_rapier_machine.toml", &[]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let report: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let biases = report["known_biases"].as_array().unwrap();
+    assert_eq!(biases.len(), 1, "{biases:?}");
+    assert_eq!(biases[0]["key"], "viscous_damping_scale");
+    assert!(biases[0]["high_pct"].as_f64().unwrap() >= 30.0, "{biases:?}");
+    let text = bin()
+        .arg("identify")
+        .arg(&log)
+        .arg("--scenario")
+        .arg(&on_rapier)
+        .arg("--out")
+        .arg(dir().join("on_rapier_text.toml"))
+        .output()
+        .unwrap();
+    assert!(String::from_utf8_lossy(&text.stdout).contains("note: on a log the twin wrote on rapier, viscous_damping_scale reads"));
+    let (shipped, log) = shipped();
+    let analytic: serde_json::Value = serde_json::from_slice(&identify(log, shipped, "analytic_machine.toml", &[]).stdout).unwrap();
+    assert_eq!(analytic["known_biases"].as_array().map(Vec::len), Some(0));
+}

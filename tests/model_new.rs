@@ -105,6 +105,8 @@ fn a_run_past_the_accuracy_target_warns_with_the_setting_that_meets_it() {
     assert!(w.is_object(), "no warning at 2 x 1: closure {}", coarse["max_closure_error_mm"]);
     assert!(w["closure_mm"].as_f64().unwrap() > 0.01);
     assert!(err.contains("warning:") && err.contains("accuracy target") && err.contains("substeps ="), "{err}");
+    // the suggestion is unchecked, and says so
+    assert!(err.contains("is an estimate of a setting that meets it") && err.contains("run it to check"), "{err}");
     // the setting it names meets the target
     let (n, p) = (w["suggested_substeps"].as_u64().unwrap() as usize, w["suggested_pgs_iterations"].as_u64().unwrap() as usize);
     let (better, err) = at(n, p);

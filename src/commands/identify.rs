@@ -15,10 +15,12 @@ use crate::cli::print_json;
 use crate::outputs::atomic::write_bytes;
 use delta_twin_core::config::Scenario;
 use delta_twin_core::machine_log::MachineLog;
-use delta_twin_core::plant::EncoderLocation;
+use delta_twin_core::plant::{EncoderLocation, Engine};
 use delta_twin_core::signals::TrajectorySpec;
 use delta_twin_core::sim::{prepare, replay, Fanout, ReplayDrive};
-use delta_twin_core::study::identify::{design, identify, over_plants, DesignLimits, ExperimentLength, Identification};
+use delta_twin_core::study::identify::{
+    design, identify, over_plants, DesignLimits, ExperimentLength, Identification, KnownBias, RAPIER_BIASES,
+};
 use delta_twin_core::study::sweep::Spread;
 use delta_twin_core::{Error, Result};
 
@@ -180,10 +182,21 @@ pub fn run(args: IdentifyArgs) -> Result<()> {
         }
         None => None,
     };
+    // the twin's own log on rapier carries the solver's dissipation
+    let biases: &[KnownBias] = if scenario.physics.engine == Engine::Rapier { RAPIER_BIASES } else { &[] };
     if args.json {
-        print_json(&serde_json::json!({ "identification": found, "identify_s": identify_s, "out": out, "validation": validation }));
+        print_json(&serde_json::json!({
+            "identification": found,
+            "identify_s": identify_s,
+            "out": out,
+            "validation": validation,
+            "known_biases": biases,
+        }));
     } else {
         print_identification(&found, identify_s);
+        for b in biases {
+            println!("note: {}", b.note());
+        }
         if let Some(v) = &validation {
             println!(
                 "validation on {} under {}: free-run RMS (motor encoder, mean of the axes) nominal {:.5}°, identified {:.5}° ({:.1}× smaller)",

@@ -14,7 +14,7 @@ use delta_twin_core::config::{starter_scenario, DesignFile, Scenario, StarterSca
 use delta_twin_core::plant::PhysicsConfig;
 use delta_twin_core::robot::design::urdf_text;
 use delta_twin_core::sim::prepare;
-use delta_twin_core::study::sizing::{shipped_model, size, starter_scale, validation_scale, Sizing};
+use delta_twin_core::study::sizing::{shipped_model, size, starter_scale, step_cut, validation_scale, Sizing};
 use delta_twin_core::study::solver_search::{search, SolverSearch, ACCURACY_TARGET_MM};
 use delta_twin_core::{DeltaModel, Error, Result};
 
@@ -75,11 +75,11 @@ pub fn run(args: NewArgs) -> Result<()> {
     std::fs::create_dir_all(&out).map_err(|e| Error::Write { file: out.clone(), reason: e.to_string() })?;
     write_bytes(&urdf, text.as_bytes())?;
     let shipped = shipped_model()?;
-    let scale = starter_scale(&model, &shipped);
+    let mut scale = starter_scale(&model, &shipped);
     let dir = out.join(format!("{name}_scenarios"));
     std::fs::create_dir_all(&dir).map_err(|e| Error::Write { file: dir.clone(), reason: e.to_string() })?;
     let model_ref = format!("../{name}.urdf");
-    let scenarios_at = |physics: &PhysicsConfig| -> Result<Vec<(PathBuf, Scenario)>> {
+    let scenarios_at = |physics: &PhysicsConfig, scale: StarterScale| -> Result<Vec<(PathBuf, Scenario)>> {
         ["step", "disturbance", "cleaning_pass"]
             .iter()
             .map(|kind| {
@@ -94,22 +94,36 @@ pub fn run(args: NewArgs) -> Result<()> {
             .collect()
     };
     let mut physics = PhysicsConfig::default();
-    let mut written = scenarios_at(&physics)?;
+    let mut written = scenarios_at(&physics, scale)?;
+    // the starters run on the machine they are made for: the step is cut until no arm
+    // passes its share of the design's speed limit (a few rounds; the first suffices
+    // unless the speed is far past)
+    for _ in 0..4 {
+        let all: Vec<Scenario> = written.iter().map(|(_, s)| s.clone()).collect();
+        let first = size(&model, &all)?;
+        let cut = step_cut(&first.needs, &first.ratings);
+        if cut >= 1.0 {
+            break;
+        }
+        scale.step *= cut;
+        written = scenarios_at(&physics, scale)?;
+    }
     let search = if args.no_search {
         None
     } else {
         let jobs = args.jobs.unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
-        let judged: Vec<Scenario> = written.iter().take(2).map(|(_, s)| s.clone()).collect();
+        // every starter scenario is judged: a setting is picked for all that are written
+        let judged: Vec<Scenario> = written.iter().map(|(_, s)| s.clone()).collect();
         let bar = search_progress(args.json);
         let found = search(&model, &judged, &validation_scale(&model, &shipped), ACCURACY_TARGET_MM, jobs, &|| bar.inc(1))?;
         bar.finish_and_clear();
         if let Some(c) = &found.chosen {
             physics = delta_twin_core::study::solver_search::at(&physics, c.dt_s, c.substeps, c.pgs_iterations);
-            written = scenarios_at(&physics)?;
+            written = scenarios_at(&physics, scale)?;
         }
         Some(found)
     };
-    let judged: Vec<Scenario> = written.iter().filter(|(p, _)| !p.ends_with("disturbance.toml")).map(|(_, s)| s.clone()).collect();
+    let judged: Vec<Scenario> = written.iter().map(|(_, s)| s.clone()).collect();
     let sizing = size(&model, &judged)?;
     let report = out.join(format!("{name}.report.md"));
     write_bytes(&report, report_text(&design_name, &model, &scale, search.as_ref(), &physics, &sizing).as_bytes())?;
@@ -123,10 +137,35 @@ pub fn run(args: NewArgs) -> Result<()> {
     for w in &result.sizing.warnings {
         eprintln!("warning: {w}");
     }
-    if result.search.as_ref().is_some_and(|s| s.chosen.is_none()) {
-        eprintln!("warning: no solver setting on the grid keeps the closure within {ACCURACY_TARGET_MM} mm; the starter scenarios keep the default");
+    if let Some(found) = result.search.as_ref().filter(|s| s.chosen.is_none()) {
+        eprintln!("warning: {}; the starter scenarios keep the default", no_setting(found));
     }
     Ok(())
+}
+
+/// Why the search picked nothing: a run that stopped (a limit of the design crossed) is
+/// not a target missed, and the two are told apart.
+fn no_setting(found: &SolverSearch) -> String {
+    let stopped: Vec<&str> = found.tried.iter().filter_map(|r| r.stopped.as_deref()).collect();
+    match stopped.first() {
+        Some(first) if stopped.len() == found.tried.len() => format!(
+            "every one of the {} solver settings tried stopped before the end, so none could be judged on its closure: \
+             the starter scenarios cross a limit of the design (first: {first})",
+            found.tried.len()
+        ),
+        Some(first) => format!(
+            "no solver setting on the grid keeps the closure within {} mm; {} of the {} tried stopped before the end (first: {first})",
+            found.target_mm,
+            stopped.len(),
+            found.tried.len()
+        ),
+        None => format!("no solver setting on the grid keeps the closure within {} mm", found.target_mm),
+    }
+}
+
+fn capitalized(text: &str) -> String {
+    let mut c = text.chars();
+    c.next().map_or_else(String::new, |f| f.to_uppercase().chain(c).collect())
 }
 
 /// A bar over the grid's settings on a terminal (hidden otherwise, and with `--json`).
@@ -182,16 +221,16 @@ fn report_text(
             match &found.chosen {
                 Some(c) => {
                     o += &format!(
-                    "The cheapest setting within the {} mm closure target on the step and the disturbance: dt {} ms, {} substeps x {} PGS \
+                        "The cheapest setting within the {} mm closure target on every starter scenario: dt {} ms, {} substeps x {} PGS \
                          iterations (closure {:.4} mm).\n\n",
-                    found.target_mm,
-                    c.dt_s * 1e3,
-                    c.substeps,
-                    c.pgs_iterations,
-                    c.closure_mm.unwrap_or(f64::NAN)
-                )
+                        found.target_mm,
+                        c.dt_s * 1e3,
+                        c.substeps,
+                        c.pgs_iterations,
+                        c.closure_mm.unwrap_or(f64::NAN)
+                    )
                 }
-                None => o += &format!("No setting on the grid meets the {} mm target.\n\n", found.target_mm),
+                None => o += &format!("{}.\n\n", capitalized(&no_setting(found))),
             }
             o += "The frontier (each setting better in closure than every cheaper one):\n\n| dt (ms) | substeps x PGS | closure (mm) | real-time factor | meets |\n|---|---|---|---|---|\n";
             for r in &found.frontier {

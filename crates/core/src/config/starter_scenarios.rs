@@ -10,6 +10,10 @@
 //! - **gains** (PID and the fuzzy PID's output scale) scale so that the loop's stiffness
 //!   over the joint's inertia, its natural frequency, stays the shipped one: a gain in
 //!   V/rad makes N η K_t / R times itself in N m/rad at the output;
+//! - **the step** (the step's and the disturbance's target) is cut further where the
+//!   design's shoulders are slower than the shipped machine's: `model new` runs the
+//!   starters and shrinks the step until no arm passes 70 % of the design's speed limit
+//!   (`step`, 1 where none does);
 //! - **the solver** is the one the search picked for this model (`study::solver_search`).
 //!
 //! Paths name the new model relative to where the scenarios are written.
@@ -32,6 +36,8 @@ pub struct StarterScale {
     pub length: f64,
     pub torque: f64,
     pub gains: f64,
+    /// The step's target beyond `length` (1 unless the design's speed limit cuts it).
+    pub step: f64,
 }
 
 fn scale_number(v: &mut toml::Value, by: f64) {
@@ -65,6 +71,9 @@ pub fn starter_scenario(kind: &str, model_path: &str, model_name: &str, scale: S
         &["target_mm", "lamp_mm", "standoff_mm", "clearance_above_mm", "radius_mm", "amplitude_mm"],
         scale.length,
     );
+    if scale.step != 1.0 {
+        scale_keys(doc.get_mut("trajectory"), &["target_mm"], scale.step);
+    }
     scale_keys(doc.get_mut("lamp"), &["centre_mm", "radius_mm", "height_mm"], scale.length);
     if let Some(c) = doc.get_mut("controller").and_then(|c| c.as_table_mut()) {
         scale_keys(c.get_mut("pid"), &["kp", "ki", "kd"], scale.gains);
@@ -87,8 +96,15 @@ pub fn starter_scenario(kind: &str, model_path: &str, model_name: &str, scale: S
     let description = doc.get("description").and_then(|d| d.as_str()).unwrap_or_default().to_string();
     let header = format!(
         "# The shipped {kind} scenario made to {model_name} by `delta-twin model new`: lengths x{:.4}, loads x{:.4}, gains x{:.4},\n\
-         # on the solver setting the search picked for this model (docs/your-own-delta.md).\n# {description}\n",
-        scale.length, scale.torque, scale.gains
+         # on the solver setting the search picked for this model (docs/your-own-delta.md).\n{}# {description}\n",
+        scale.length,
+        scale.torque,
+        scale.gains,
+        if scale.step != 1.0 && doc.get("trajectory").and_then(|t| t.get("target_mm")).is_some() {
+            format!("# The step's target is cut a further x{:.4}, so that no arm passes 70 % of the design's speed limit.\n", scale.step)
+        } else {
+            String::new()
+        }
     );
     Ok(format!("{header}{}", toml::to_string(&doc).map_err(|e| Error::Runtime(e.to_string()))?))
 }

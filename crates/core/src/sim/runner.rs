@@ -116,7 +116,8 @@ pub struct ScenarioReport {
 }
 
 /// A run less accurate than the physics is validated to: the closure residual past the
-/// target, and the solver setting that should meet it (`PhysicsConfig::suggested_for`).
+/// target, and an estimate of a solver setting that meets it (`PhysicsConfig::suggested_for`:
+/// unchecked, and said so in the message).
 /// Apart from the watchdog (`max_closure_mm`), which stops a run.
 #[derive(Debug, Clone, Serialize)]
 pub struct AccuracyWarning {
@@ -140,7 +141,7 @@ impl AccuracyWarning {
         let p = &s.physics;
         let better = p.suggested_for(closure_mm, target_mm);
         let text = format!(
-            "{}: the loop-closure residual reached {closure_mm:.4} mm, past the {target_mm} mm accuracy target, at {} substeps x {} PGS iterations; [physics] substeps = {}, pgs_iterations = {} should meet it (or `delta-twin model new` searches the setting for a model)",
+            "{}: the loop-closure residual reached {closure_mm:.4} mm, past the {target_mm} mm accuracy target, at {} substeps x {} PGS iterations; [physics] substeps = {}, pgs_iterations = {} is an estimate of a setting that meets it (the residual taken to fall as the substeps squared; run it to check, or let `delta-twin model new` search the setting for a model)",
             s.display_name(),
             p.substeps,
             p.pgs_iterations,

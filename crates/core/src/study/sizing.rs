@@ -231,7 +231,35 @@ pub fn starter_scale(model: &DeltaModel, shipped: &DeltaModel) -> crate::config:
         length: reach_ratio(model, shipped),
         torque: continuous(model) / continuous(shipped),
         gains: stiffness(model) / stiffness(shipped),
+        step: 1.0,
     }
+}
+
+/// The share of a design's shoulder speed limit a starter scenario may ask of an arm:
+/// the rest is the margin between the analytic engine it is checked on and rapier, and
+/// for the disturbance's recovery.
+pub const STARTER_SPEED_SHARE: f64 = 0.7;
+
+/// How much further to cut the starter step for `needs`, run at the present scale: 1
+/// when every arm stays within [`STARTER_SPEED_SHARE`] of the limit. A current-limited
+/// move's peak speed grows as the root of its distance, so the cut is the square of the
+/// speed's excess; a run the watchdog stopped is halved.
+pub fn step_cut(needs: &[ScenarioNeeds], ratings: &Ratings) -> f64 {
+    let allowed = STARTER_SPEED_SHARE * ratings.speed_limit_rad_s;
+    needs
+        .iter()
+        .map(|n| match &n.stopped {
+            Some(_) => 0.5,
+            None => {
+                let peak = n.arms.iter().map(|a| a.peak_speed_rad_s).fold(0.0, f64::max);
+                if peak > allowed {
+                    (allowed / peak).powi(2)
+                } else {
+                    1.0
+                }
+            }
+        })
+        .fold(1.0, f64::min)
 }
 
 /// How `validate`'s checks scale to `model` from `shipped` (`ValidationScale`).

@@ -40,6 +40,38 @@ pub struct Estimate {
     pub held: Option<String>,
 }
 
+/// A bias an estimate is known to carry on a log the twin wrote on rapier, with its size
+/// as measured (docs/twin-your-machine.md): a real machine's log does not carry it.
+#[derive(Debug, Clone, Copy, Serialize)]
+pub struct KnownBias {
+    pub key: &'static str,
+    /// The measured range of the bias (% of the true value).
+    pub low_pct: f64,
+    pub high_pct: f64,
+    pub why: &'static str,
+}
+
+/// The biases of a log written on rapier: its projected Gauss–Seidel joints dissipate
+/// energy of their own, which the identification reads as viscous damping (the hidden
+/// machine's +4 / +33 / +13 %; the nominal one's, noiseless, +15 / +19 / +21 % at 4 × 10
+/// and +10 / +12 / +16 % at 8 × 20), against the analytic engine's floor of 2 %.
+pub const RAPIER_BIASES: &[KnownBias] = &[KnownBias {
+    key: "viscous_damping_scale",
+    low_pct: 4.0,
+    high_pct: 33.0,
+    why: "rapier's joints dissipate energy of their own, which reads as viscous damping",
+}];
+
+impl KnownBias {
+    /// What the output says of it.
+    pub fn note(&self) -> String {
+        format!(
+            "on a log the twin wrote on rapier, {} reads {:+.0} to {:+.0} % high ({}); a real machine's log does not carry it",
+            self.key, self.low_pct, self.high_pct, self.why
+        )
+    }
+}
+
 /// A key held at its nominal value, and why.
 #[derive(Debug, Clone, Serialize)]
 pub struct Held {

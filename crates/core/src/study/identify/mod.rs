@@ -18,7 +18,7 @@ mod winding;
 
 pub use design::{design, Design, DesignLimits, ExperimentLength};
 pub use filter::ZeroPhaseLowPass;
-pub use identification::{identify, Correlated, Estimate, Identification, ROD_INERTIA_KEY};
+pub use identification::{identify, Correlated, Estimate, Identification, KnownBias, RAPIER_BIASES, ROD_INERTIA_KEY};
 pub use least_squares::{condition, solve, Fit, Rows};
 pub use refinement::{RapierCheck, Refined, Refinement, REFINED_KEYS};
 pub use study::{over_plants, IdentifyStudy, KeyErrors, PlantResult};
