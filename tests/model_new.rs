@@ -38,6 +38,10 @@ fn the_shipped_design_makes_the_shipped_urdf_to_the_byte() {
         assert!(out.join("delta_scenarios").join(format!("{kind}.toml")).is_file(), "{kind}");
     }
     assert!(std::fs::read_to_string(out.join("delta.report.md")).unwrap().contains("## Drivetrain"));
+    // and the shipped machine's starter step is the paper's, uncut
+    let step: toml::Table = toml::from_str(&std::fs::read_to_string(out.join("delta_scenarios/step.toml")).unwrap()).unwrap();
+    let target: Vec<f64> = step["trajectory"]["target_mm"].as_array().unwrap().iter().map(|v| v.as_float().unwrap()).collect();
+    assert_eq!(target, [200.0, 150.0, -100.0]);
 }
 
 /// `model new` on `design` (with the search), then `validate` at the setting it picked.
@@ -211,4 +215,39 @@ fn a_design_may_bring_its_own_parts() {
     // and the model it makes loads and knows the motor
     let (summary, _) = ok(bin().args(["model", "--model"]).arg(d.join("own.urdf")).arg("--json"));
     assert!(summary.contains("\"torque_constant_nm_per_a\": 0.035"), "{summary}");
+}
+
+/// An industrial Delta of a published geometry (base 330, upper arm 420, forearm 1055,
+/// platform 125 mm, its builder's own 55:1, 300 °/s shoulders): its starter step is cut
+/// to the design's slower shoulders, and every starter runs on rapier at the setting the
+/// search picked, to its end, within the accuracy target.
+#[test]
+fn a_published_geometry_gets_starters_that_run_on_its_machine() {
+    let out = dir("published");
+    let (made, _) = ok(bin()
+        .args(["model", "new"])
+        .arg(common::root().join("models/designs/published.design.toml"))
+        .arg("--out")
+        .arg(&out)
+        .arg("--json"));
+    let made: serde_json::Value = serde_json::from_str(&made).unwrap();
+    let step = made["scale"]["step"].as_f64().unwrap();
+    assert!(step < 1.0, "the step is cut for 300 °/s shoulders: {step}");
+    assert!(made["search"]["chosen"].is_object(), "{}", made["search"]);
+    let limit = made["sizing"]["ratings"]["speed_limit_rad_s"].as_f64().unwrap();
+    for needs in made["sizing"]["needs"].as_array().unwrap() {
+        assert!(needs["stopped"].is_null(), "{needs}");
+        for arm in needs["arms"].as_array().unwrap() {
+            assert!(arm["peak_speed_rad_s"].as_f64().unwrap() <= 0.83 * limit, "{needs}");
+        }
+    }
+    for kind in ["step", "disturbance", "cleaning_pass"] {
+        let (json, err) = ok(bin().arg("run").arg(out.join(format!("published_scenarios/{kind}.toml"))).arg("--json"));
+        let run: serde_json::Value = serde_json::from_str(&json).unwrap();
+        for r in run["results"].as_array().unwrap() {
+            assert!(r["aborted"].is_null(), "{kind}: {}", r["aborted"]);
+            assert!(r["max_closure_error_mm"].as_f64().unwrap() <= 0.01, "{kind}: {}", r["max_closure_error_mm"]);
+        }
+        assert!(!err.contains("warning: ") || !err.contains("accuracy target"), "{kind}: {err}");
+    }
 }

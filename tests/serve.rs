@@ -225,9 +225,14 @@ fn an_unsecured_endpoint_is_there_only_when_asked_and_anonymous_reads_only() {
     assert!(String::from_utf8_lossy(&refused.stderr).contains("loopback only"), "{}", String::from_utf8_lossy(&refused.stderr));
 }
 
-fn faults(server: &Server, python: &Path, mode: &str) -> serde_json::Value {
+/// `script MODE URL CERT KEY` as the plc user, with a certificate the server trusts.
+fn as_plc(server: &Server, python: &Path, script: &str, mode: &str) -> serde_json::Value {
     let (cert, key) = server.trusted_certificate(python, "plc");
-    run_python(python, "faults.py", &[mode, &server.url(), &cert.to_string_lossy(), &key.to_string_lossy()])
+    run_python(python, script, &[mode, &server.url(), &cert.to_string_lossy(), &key.to_string_lossy()])
+}
+
+fn faults(server: &Server, python: &Path, mode: &str) -> serde_json::Value {
+    as_plc(server, python, "faults.py", mode)
 }
 
 /// The emergency stop is IEC 60204-1 Category 1: the reference brakes at the stop
@@ -528,8 +533,7 @@ fn bad_serve_input_exits_2_naming_the_file_the_key_and_the_reason() {
 }
 
 fn timing(server: &Server, python: &Path, mode: &str) -> serde_json::Value {
-    let (cert, key) = server.trusted_certificate(python, "plc");
-    run_python(python, "timing.py", &[mode, &server.url(), &cert.to_string_lossy(), &key.to_string_lossy()])
+    as_plc(server, python, "timing.py", mode)
 }
 
 /// A 10 ms subscription gets a sample every 10 ms of simulated time, stamped with it, in

@@ -158,3 +158,35 @@ gearhead_efficiency_scale = 1.0\nencoder_offset_counts = [0.0, 0.0, 0.0]\nencode
     assert_eq!(metrics(&with), metrics(&without));
     assert_eq!(std::fs::read(&a).unwrap(), std::fs::read(&b).unwrap());
 }
+
+/// `torque{i}_nm` is the motor's torque at the last physics step's end; `mean_torque{i}_nm`
+/// its mean over the control period. Through a rigid gear the motor's torque is held over
+/// the period and the two are one; under the multirate coupling of the catalogue's gear
+/// the windings' sub-steps move it within the period, and the two part (by up to some
+/// N m at the paper step's impacts: 1.08 N m on arm 2).
+#[test]
+fn the_csv_carries_the_mean_motor_torque_over_each_period() {
+    let dir = tempfile::tempdir().unwrap();
+    // the rows after t = 0 (where no period has ended yet: the torque column reads 0, the
+    // mean the holding torque the motors start with)
+    let columns = |csv: &Path| -> Vec<(f64, f64)> {
+        let text = std::fs::read_to_string(csv).unwrap();
+        let header: Vec<&str> = text.lines().next().unwrap().split(',').collect();
+        let (at, mean) =
+            (header.iter().position(|c| *c == "torque2_nm").unwrap(), header.iter().position(|c| *c == "mean_torque2_nm").unwrap());
+        text.lines()
+            .skip(1)
+            .map(|l| l.split(',').collect::<Vec<_>>())
+            .filter(|f| f[1].parse::<f64>().unwrap() > 0.0)
+            .map(|f| (f[at].parse().unwrap(), f[mean].parse().unwrap()))
+            .collect()
+    };
+    let ideal = dir.path().join("ideal.csv");
+    run_json(&on_ideal_drivetrain("paper_step", dir.path(), false), &["--csv", ideal.to_str().unwrap()]);
+    assert!(columns(&ideal).iter().all(|(a, m)| (a - m).abs() < 1e-6), "a rigid gear holds the torque over the period");
+    let catalogue = dir.path().join("catalogue.csv");
+    run_json(&root().join("scenarios/paper_step.toml"), &["--csv", catalogue.to_str().unwrap()]);
+    let worst = columns(&catalogue).iter().map(|(a, m)| (a - m).abs()).fold(0.0, f64::max);
+    eprintln!("largest |torque2 - mean_torque2| on the catalogue's drivetrain: {worst} N m");
+    assert!(worst > 0.01, "the windings' sub-steps move the torque within a period: {worst}");
+}

@@ -115,19 +115,8 @@ pub struct MachineLink {
 impl MachineLink {
     /// Sends `request` and waits for the loop's answer (at most `timeout`).
     pub fn ask(&self, request: Request, timeout: Duration) -> Result<Answer, String> {
-        let mut link = self.requests.lock().map_err(|_| "the machine's link is poisoned".to_string())?;
-        let (tx, rx) = &mut *link;
-        tx.push(Envelope { request, answer: true }).map_err(|_| "the machine's queue is full".to_string())?;
-        let deadline = Instant::now() + timeout;
-        loop {
-            if let Ok(answer) = rx.pop() {
-                return Ok(answer);
-            }
-            if Instant::now() > deadline || self.stop.load(Ordering::Relaxed) {
-                return Err("the machine did not answer in time".into());
-            }
-            std::thread::sleep(Duration::from_micros(50));
-        }
+        self.exchange(&self.requests, Envelope { request, answer: true }, timeout)
+            .map_err(|e| e.unwrap_or_else(|| "the machine did not answer in time".into()))
     }
 
     /// Lockstep: advances `samples` control samples and answers with the sample reached
@@ -139,16 +128,27 @@ impl MachineLink {
         if samples > MAX_STEP_SAMPLES {
             return Err(format!("Step({samples}) is more than the {MAX_STEP_SAMPLES} samples one call may grant"));
         }
-        let mut link = self.steps.lock().map_err(|_| "the machine's link is poisoned".to_string())?;
-        let (tx, rx) = &mut *link;
-        tx.push(samples).map_err(|_| "the machine's step queue is full".to_string())?;
+        self.exchange(&self.steps, samples, timeout).map_err(|e| e.unwrap_or_else(|| "the machine did not finish the step in time".into()))
+    }
+
+    /// Pushes `item` on one of the lanes and waits for its answer: Err(Some) when it could
+    /// not be sent, Err(None) when no answer came within `timeout` (or the loop stopped).
+    fn exchange<T, A>(
+        &self,
+        lane: &Mutex<(rtrb::Producer<T>, rtrb::Consumer<A>)>,
+        item: T,
+        timeout: Duration,
+    ) -> Result<A, Option<String>> {
+        let mut lane = lane.lock().map_err(|_| Some("the machine's link is poisoned".to_string()))?;
+        let (tx, rx) = &mut *lane;
+        tx.push(item).map_err(|_| Some("the machine's queue is full".to_string()))?;
         let deadline = Instant::now() + timeout;
         loop {
-            if let Ok(sample) = rx.pop() {
-                return Ok(sample);
+            if let Ok(answer) = rx.pop() {
+                return Ok(answer);
             }
             if Instant::now() > deadline || self.stop.load(Ordering::Relaxed) {
-                return Err("the machine did not finish the step in time".into());
+                return Err(None);
             }
             std::thread::sleep(Duration::from_micros(50));
         }

@@ -12,7 +12,7 @@
 //!   V/rad makes N η K_t / R times itself in N m/rad at the output;
 //! - **the step** (the step's and the disturbance's target) is cut further where the
 //!   design's shoulders are slower than the shipped machine's: `model new` runs the
-//!   starters and shrinks the step until no arm passes 70 % of the design's speed limit
+//!   starters and shrinks the step until no arm passes 83 % of the design's speed limit
 //!   (`step`, 1 where none does);
 //! - **the solver** is the one the search picked for this model (`study::solver_search`).
 //!
@@ -101,7 +101,7 @@ pub fn starter_scenario(kind: &str, model_path: &str, model_name: &str, scale: S
         scale.torque,
         scale.gains,
         if scale.step != 1.0 && doc.get("trajectory").and_then(|t| t.get("target_mm")).is_some() {
-            format!("# The step's target is cut a further x{:.4}, so that no arm passes 70 % of the design's speed limit.\n", scale.step)
+            format!("# The step's target is cut a further x{:.4}, so that no arm passes 83 % of the design's speed limit.\n", scale.step)
         } else {
             String::new()
         }

@@ -236,9 +236,10 @@ pub fn starter_scale(model: &DeltaModel, shipped: &DeltaModel) -> crate::config:
 }
 
 /// The share of a design's shoulder speed limit a starter scenario may ask of an arm:
-/// the rest is the margin between the analytic engine it is checked on and rapier, and
-/// for the disturbance's recovery.
-pub const STARTER_SPEED_SHARE: f64 = 0.7;
+/// the shipped paper step's own (its arms peak at 7.0 rad/s of the URDF's 8.5 on the
+/// analytic engine, 82.4 %), so the shipped machine's starters are its own scenarios
+/// and another machine's keep the same headroom to its watchdog on rapier.
+pub const STARTER_SPEED_SHARE: f64 = 0.83;
 
 /// How much further to cut the starter step for `needs`, run at the present scale: 1
 /// when every arm stays within [`STARTER_SPEED_SHARE`] of the limit. A current-limited
