@@ -162,8 +162,8 @@ gearhead_efficiency_scale = 1.0\nencoder_offset_counts = [0.0, 0.0, 0.0]\nencode
 /// `torque{i}_nm` is the motor's torque at the last physics step's end; `mean_torque{i}_nm`
 /// its mean over the control period. Through a rigid gear the motor's torque is held over
 /// the period and the two are one; under the multirate coupling of the catalogue's gear
-/// the windings' sub-steps move it within the period, and the two part (by up to some
-/// N m at the paper step's impacts: 1.08 N m on arm 2).
+/// the windings' sub-steps move it within the period, and the two part (by up to
+/// 1.08 N m on arm 2 at the paper step's impacts).
 #[test]
 fn the_csv_carries_the_mean_motor_torque_over_each_period() {
     let dir = tempfile::tempdir().unwrap();
